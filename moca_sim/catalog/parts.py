@@ -102,12 +102,32 @@ class Link:
 
 
 @dataclass(frozen=True)
+class Mount:
+    """A place where a fixture carries a part instance of another class (a drawer in a dresser).
+
+    ``center`` is the bottom centre of the part's box in the fixture's frame, ``size`` its full
+    extents; the part faces the fixture's front.
+    """
+
+    object_type: str
+    center: Vec3
+    size: Vec3
+
+
+@dataclass(frozen=True)
 class Shape:
-    """Everything a shape generator makes for one instance."""
+    """Everything a shape generator makes for one instance.
+
+    ``rest_offset`` is the height, in the local frame, of the point that rests on whatever
+    supports the thing: 0 for things that stand on their bottom, the inside of the fold for a
+    towel that hangs over a bar.
+    """
 
     parts: tuple[Part, ...]
     links: tuple[Link, ...] = ()
     surfaces: tuple[Surface, ...] = ()
+    mounts: tuple[Mount, ...] = ()
+    rest_offset: float = 0.0
 
     def __post_init__(self) -> None:
         if not self.parts:
@@ -142,3 +162,9 @@ def ellipsoid(center: Vec3, semi_axes: Vec3, material: str = "primary", **kw) ->
 def mesh(name: str, scale: Vec3, center: Vec3 = (0.0, 0.0, 0.0), material: str = "primary", **kw) -> Part:
     """A mesh part: the unit mesh ``assets/meshes/<name>.obj`` scaled by ``scale``."""
     return Part("mesh", tuple(scale), center, material=material, mesh=name, **kw)
+
+
+def block(lo: Vec3, hi: Vec3, material: str = "primary", **kw) -> Part:
+    """An axis-aligned box part from its lowest and highest corners."""
+    center = tuple((a + b) / 2 for a, b in zip(lo, hi))
+    return box(center, tuple(b - a for a, b in zip(lo, hi)), material, **kw)

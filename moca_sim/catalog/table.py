@@ -81,7 +81,6 @@ CLASS_TABLE: dict[str, tuple[str, tuple, tuple, str]] = {
     "HandTowel": ("object", (0.30, 0.03, 0.45), (0.36, 0.04, 0.55), "T"),
     "Towel": ("object", (0.50, 0.04, 0.70), (0.60, 0.05, 0.80), "T"),
     "Plunger": ("object", (0.13, 0.13, 0.45), (0.15, 0.15, 0.52), "T"),
-    "ScrubBrush": ("object", (0.10, 0.10, 0.38), (0.12, 0.12, 0.42), "T"),
     "SoapBar": ("object", (0.06, 0.09, 0.025), (0.07, 0.10, 0.03), "T"),
     "SoapBottle": ("object", (0.07, 0.07, 0.17), (0.08, 0.08, 0.21), "KT"),
     "SprayBottle": ("object", (0.08, 0.06, 0.24), (0.09, 0.07, 0.28), "T"),
@@ -91,7 +90,7 @@ CLASS_TABLE: dict[str, tuple[str, tuple, tuple, str]] = {
     "Microwave": ("appliance", (0.48, 0.36, 0.28), (0.55, 0.40, 0.32), "K"),
     "Toaster": ("appliance", (0.26, 0.16, 0.18), (0.30, 0.19, 0.21), "K"),
     "CoffeeMachine": ("appliance", (0.22, 0.28, 0.34), (0.26, 0.32, 0.40), "K"),
-    "Television": ("appliance", (0.90, 0.18, 0.58), (1.10, 0.22, 0.70), "LB"),
+    "Television": ("appliance", (0.90, 0.18, 0.58), (1.10, 0.22, 0.70), "L"),
     "DeskLamp": ("appliance", (0.20, 0.20, 0.40), (0.25, 0.25, 0.50), "LB"),
     "HousePlant": ("appliance", (0.22, 0.22, 0.35), (0.30, 0.30, 0.50), "LB"),
     # --- furniture and appliances on the floor ----------------------------------------------
@@ -120,7 +119,7 @@ CLASS_TABLE: dict[str, tuple[str, tuple, tuple, str]] = {
     "Bathtub": ("fixture", (1.50, 0.72, 0.55), (1.70, 0.80, 0.60), "T"),
     "Footstool": ("fixture", (0.35, 0.30, 0.22), (0.42, 0.35, 0.26), "T"),
     # --- parts mounted in or on fixtures ----------------------------------------------------
-    "Cabinet": ("part", (0.40, 0.55, 0.60), (0.60, 0.58, 0.75), "KLBT"),
+    "Cabinet": ("part", (0.40, 0.55, 0.60), (0.60, 0.58, 0.75), "KLT"),
     "Drawer": ("part", (0.40, 0.50, 0.14), (0.60, 0.55, 0.20), "KLBT"),
     "SinkBasin": ("part", (0.45, 0.38, 0.18), (0.60, 0.42, 0.22), "KT"),
     "Faucet": ("part", (0.06, 0.20, 0.28), (0.08, 0.24, 0.32), "KT"),

@@ -1,0 +1,266 @@
+"""The builder: SceneSpec → MuJoCo model, with the tables that tie geoms to object instances.
+
+Built with MuJoCo's native ``MjSpec`` (``tools/bench_build.py`` measures it against
+dm-control's PyMJCF for this job). Fixtures are static bodies; their doors and drawers are
+child bodies on hinge and slide joints with limits; small objects are free bodies. Concave
+objects render their visual mesh and collide through the committed convex decomposition
+(``assets/collision``): building never runs coacd.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from moca_sim.catalog import get_class
+from moca_sim.catalog.materials import MaterialSpec
+from moca_sim.catalog.meshes import collision_hulls, visual_mesh
+from moca_sim.catalog.parts import Link, Part
+from moca_sim.catalog.shapes.registry import make_shape
+from moca_sim.catalog.textures import load_texture
+from moca_sim.scene.spec import Instance, SceneSpec, Wall
+
+_GEOM_TYPES = {
+    "box": mujoco.mjtGeom.mjGEOM_BOX,
+    "cylinder": mujoco.mjtGeom.mjGEOM_CYLINDER,
+    "sphere": mujoco.mjtGeom.mjGEOM_SPHERE,
+    "capsule": mujoco.mjtGeom.mjGEOM_CAPSULE,
+    "ellipsoid": mujoco.mjtGeom.mjGEOM_ELLIPSOID,
+    "mesh": mujoco.mjtGeom.mjGEOM_MESH,
+}
+#: Geom groups: 0 things, 1 the ceiling (hidden in top-down views), 3 collision-only hulls.
+GROUP_VISIBLE, GROUP_CEILING, GROUP_COLLISION = 0, 1, 3
+OBJECT_DENSITY = 500.0  # kg/m³, for free objects (hollow things weigh less than water)
+
+
+@dataclass(frozen=True)
+class JointInfo:
+    """One articulation: the fixture it belongs to, its link name, joint id, qpos address, range."""
+
+    object_id: str
+    link: str
+    joint_id: int
+    qpos_adr: int
+    dof_adr: int
+    kind: str
+    range: tuple[float, float]
+
+
+@dataclass
+class BuiltScene:
+    """A compiled scene and its lookup tables.
+
+    ``geom_instance[g]`` is the index into ``object_ids`` of the instance geom ``g`` belongs to,
+    or −1 for the room's shell (floor, walls, ceiling).
+    """
+
+    spec: SceneSpec
+    model: mujoco.MjModel
+    object_ids: list[str]
+    object_types: list[str]
+    geom_instance: np.ndarray
+    body_instance: np.ndarray
+    root_body: dict[str, int]
+    free_qpos: dict[str, int]
+    joints: list[JointInfo]
+
+    def instance_index(self, object_id: str) -> int:
+        return self.object_ids.index(object_id)
+
+
+def build_scene(spec: SceneSpec) -> BuiltScene:
+    """Compile ``spec`` into a MuJoCo model and its instance tables."""
+    mj = mujoco.MjSpec()
+    mj.modelname = spec.scene_id
+    mj.compiler.degree = False
+    mj.option.timestep = 0.002
+    mj.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    mj.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    mj.option.noslip_iterations = 0
+    mj.visual.global_.fovy = 90.0
+    mj.visual.global_.offwidth = 1280
+    mj.visual.global_.offheight = 1280
+    mj.visual.headlight.ambient = [0.35, 0.35, 0.35]
+    mj.visual.headlight.diffuse = [0.25, 0.25, 0.25]
+    mj.visual.headlight.specular = [0.0, 0.0, 0.0]
+    mj.visual.map.znear = 0.01
+    mj.visual.quality.shadowsize = 2048
+    mj.stat.extent = 5.0
+
+    _add_materials(mj, spec.materials)
+    _add_shell(mj, spec)
+    for light in spec.lights:
+        l = mj.worldbody.add_light(pos=light.pos, dir=light.dir, diffuse=light.diffuse, castshadow=light.castshadow)
+        l.type = mujoco.mjtLightType.mjLIGHT_DIRECTIONAL if light.directional else mujoco.mjtLightType.mjLIGHT_POINT
+        l.attenuation = [1.0, 0.0, 0.0] if light.directional else [1.0, 0.05, 0.02]
+
+    meshes: dict[tuple, tuple[str, list[str]]] = {}
+    joint_names: list[tuple[str, str, str, str, tuple[float, float]]] = []
+    for inst in spec.instances:
+        _add_instance(mj, inst, meshes, joint_names)
+
+    model = mj.compile()
+    return _tables(spec, model, joint_names)
+
+
+def _add_materials(mj: mujoco.MjSpec, materials: dict[str, MaterialSpec]) -> None:
+    textures = sorted({m.texture for m in materials.values() if m.texture})
+    for name in textures:
+        img = load_texture(name)
+        tex = mj.add_texture(name=name, type=mujoco.mjtTexture.mjTEXTURE_2D, width=img.shape[1], height=img.shape[0], nchannel=3)
+        tex.data = np.ascontiguousarray(img[::-1]).tobytes()
+    for name, m in sorted(materials.items()):
+        mat = mj.add_material(name=name, rgba=list(m.rgba), specular=m.specular, shininess=m.shininess, texrepeat=list(m.texrepeat))
+        if m.texture:
+            mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = m.texture
+            mat.texuniform = True
+
+
+def _add_shell(mj: mujoco.MjSpec, spec: SceneSpec) -> None:
+    xs = [p[0] for p in spec.footprint]
+    ys = [p[1] for p in spec.footprint]
+    cx, cy, hx, hy = (min(xs) + max(xs)) / 2, (min(ys) + max(ys)) / 2, (max(xs) - min(xs)) / 2 + 0.5, (max(ys) - min(ys)) / 2 + 0.5
+    world = mj.worldbody
+    world.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_BOX, size=[hx, hy, 0.05], pos=[cx, cy, -0.05], material="floor")
+    h = spec.ceiling_height
+    world.add_geom(name="ceiling", type=mujoco.mjtGeom.mjGEOM_BOX, size=[hx, hy, 0.05], pos=[cx, cy, h + 0.05],
+                   material="ceiling", group=GROUP_CEILING, contype=0, conaffinity=0)
+    for i, wall in enumerate(spec.walls):
+        for j, (a, b, z0, z1) in enumerate(_wall_pieces(wall)):
+            _add_wall_piece(world, f"wall{i}_{j}", wall, a, b, z0, z1)
+
+
+def _wall_pieces(wall: Wall) -> list[tuple[float, float, float, float]]:
+    """The solid pieces of a wall, (from, to) along it and (bottom, top), around its openings."""
+    length = math.dist(wall.start, wall.end)
+    pieces, a = [], -wall.thickness
+    for op in sorted(wall.openings, key=lambda o: o.offset):
+        pieces.append((a, op.offset, 0.0, wall.height))
+        pieces.append((op.offset, op.offset + op.width, op.height, wall.height))
+        a = op.offset + op.width
+    pieces.append((a, length + wall.thickness, 0.0, wall.height))
+    return [p for p in pieces if p[1] - p[0] > 1e-6 and p[3] - p[2] > 1e-6]
+
+
+def _add_wall_piece(world, name: str, wall: Wall, a: float, b: float, z0: float, z1: float) -> None:
+    (x0, y0), (x1, y1) = wall.start, wall.end
+    length = math.dist(wall.start, wall.end)
+    dx, dy = (x1 - x0) / length, (y1 - y0) / length
+    nx, ny = -dy, dx  # into the room
+    mid = (a + b) / 2
+    t = wall.thickness
+    pos = [x0 + dx * mid - nx * t / 2, y0 + dy * mid - ny * t / 2, (z0 + z1) / 2]
+    yaw = math.atan2(dy, dx)
+    world.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_BOX, size=[(b - a) / 2, t / 2, (z1 - z0) / 2], pos=pos,
+                   quat=_yaw_quat(yaw), material="wall")
+
+
+def _yaw_quat(yaw_rad: float) -> list[float]:
+    return [math.cos(yaw_rad / 2), 0.0, 0.0, math.sin(yaw_rad / 2)]
+
+
+def _euler_quat(euler_deg) -> list[float]:
+    q = np.zeros(4)
+    mujoco.mju_euler2Quat(q, np.radians(np.asarray(euler_deg, dtype=float)), "xyz")
+    return q.tolist()
+
+
+def _add_instance(mj, inst: Instance, meshes: dict, joint_names: list) -> None:
+    cls = get_class(inst.object_type)
+    shape = make_shape(inst.object_type, inst.size, inst.shape_seed)
+    body = mj.worldbody.add_body(name=inst.object_id, pos=list(inst.pos), quat=_yaw_quat(math.radians(inst.yaw)))
+    free = cls.kind == "object"
+    if free:
+        body.add_freejoint(name=f"{inst.object_id}/free")
+    for k, part in enumerate(shape.parts):
+        _add_part(mj, body, f"{inst.object_id}/{k}", part, inst, meshes, free)
+    for link in shape.links:
+        _add_link(mj, body, inst, link, meshes, free, joint_names)
+
+
+def _add_link(mj, body, inst: Instance, link: Link, meshes: dict, free: bool, joint_names: list) -> None:
+    child = body.add_body(name=f"{inst.object_id}/{link.name}", pos=list(link.anchor))
+    jname = f"{inst.object_id}/{link.name}/joint"
+    hinge = link.joint == "hinge"
+    lo, hi = (math.radians(v) for v in link.range) if hinge else link.range
+    child.add_joint(
+        name=jname,
+        type=mujoco.mjtJoint.mjJNT_HINGE if hinge else mujoco.mjtJoint.mjJNT_SLIDE,
+        axis=list(link.axis), range=[lo, hi], limited=mujoco.mjtLimited.mjLIMITED_TRUE,
+        damping=1.0 if hinge else 5.0, frictionloss=0.3 if hinge else 1.0, armature=0.01,
+    )
+    for k, part in enumerate(link.parts):
+        _add_part(mj, child, f"{inst.object_id}/{link.name}/{k}", part, inst, meshes, free)
+    joint_names.append((inst.object_id, link.name, jname, link.joint, (lo, hi)))
+
+
+def _add_part(mj, body, name: str, part: Part, inst: Instance, meshes: dict, free: bool) -> None:
+    kw = dict(pos=list(part.pos), quat=_euler_quat(part.euler))
+    if part.rgb is not None or part.material == "food":
+        kw["rgba"] = [*(part.rgb or (0.8, 0.8, 0.8)), 1.0]
+    else:
+        kw["material"] = inst.style[part.material]
+    contact = dict(contype=1, conaffinity=1) if part.collide else dict(contype=0, conaffinity=0)
+    if free:
+        kw["density"] = OBJECT_DENSITY if part.collide else 0.0
+        if part.kind in ("sphere", "ellipsoid"):
+            contact.update(condim=6, friction=[1.0, 0.01, 0.002])
+        else:
+            contact.update(condim=4, friction=[1.0, 0.01, 0.0001])
+    if part.kind != "mesh":
+        body.add_geom(name=name, type=_GEOM_TYPES[part.kind], size=list(part.size), group=GROUP_VISIBLE, **contact, **kw)
+        return
+    visual, hulls = _mesh_assets(mj, part, meshes)
+    vis_kw = dict(kw, density=0.0) if free else kw
+    body.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_MESH, meshname=visual, group=GROUP_VISIBLE, contype=0, conaffinity=0, **vis_kw)
+    if part.collide:
+        hull_kw = {k: v for k, v in kw.items() if k in ("pos", "quat", "density")}
+        for j, hull in enumerate(hulls):
+            body.add_geom(name=f"{name}/hull{j}", type=mujoco.mjtGeom.mjGEOM_MESH, meshname=hull, group=GROUP_COLLISION,
+                          rgba=[0, 0, 0, 0], **contact, **hull_kw)
+
+
+def _mesh_assets(mj, part: Part, meshes: dict) -> tuple[str, list[str]]:
+    """The (visual, hull) mesh assets for a mesh part at its scale, added once per model."""
+    key = (part.mesh, tuple(round(s, 5) for s in part.size))
+    if key not in meshes:
+        stem = f"{part.mesh}_{len(meshes)}"
+        verts, faces = visual_mesh(part.mesh)
+        m = mj.add_mesh(name=stem, scale=list(part.size))
+        m.uservert = verts.ravel().tolist()
+        m.userface = faces.ravel().tolist()
+        m.inertia = mujoco.mjtMeshInertia.mjMESH_INERTIA_SHELL
+        hulls = []
+        for j, hull in enumerate(collision_hulls(part.mesh)):
+            h = mj.add_mesh(name=f"{stem}_hull{j}", scale=list(part.size))
+            h.uservert = hull.ravel().tolist()
+            hulls.append(h.name)
+        meshes[key] = (stem, hulls)
+    return meshes[key]
+
+
+def _tables(spec: SceneSpec, model: mujoco.MjModel, joint_names: list) -> BuiltScene:
+    object_ids = [inst.object_id for inst in spec.instances]
+    index = {oid: i for i, oid in enumerate(object_ids)}
+    body_instance = np.full(model.nbody, -1, dtype=np.int32)
+    root_body: dict[str, int] = {}
+    for b in range(1, model.nbody):
+        root = model.body_rootid[b]
+        name = model.body(root).name
+        body_instance[b] = index[name]
+        if b == root:
+            root_body[name] = b
+    geom_instance = body_instance[model.geom_bodyid].astype(np.int32)
+    free_qpos = {
+        oid: int(model.jnt_qposadr[model.joint(f"{oid}/free").id])
+        for oid, inst in zip(object_ids, spec.instances)
+        if get_class(inst.object_type).kind == "object"
+    }
+    joints = []
+    for oid, link, jname, kind, rng in joint_names:
+        j = model.joint(jname).id
+        joints.append(JointInfo(oid, link, j, int(model.jnt_qposadr[j]), int(model.jnt_dofadr[j]), kind, rng))
+    return BuiltScene(spec, model, object_ids, [i.object_type for i in spec.instances], geom_instance, body_instance, root_body, free_qpos, joints)

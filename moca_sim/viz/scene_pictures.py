@@ -1,0 +1,69 @@
+"""Pictures of a generated scene: a labelled top-down map and a few egocentric views."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import cv2
+import mujoco
+import numpy as np
+
+from moca_sim.scene.builder import BuiltScene
+from moca_sim.scene.navgrid import NavGrid
+from moca_sim.sim.render import SceneRenderer, View
+
+EYE_HEIGHT = 1.5
+
+
+def world_to_topdown(built: BuiltScene, size: int, x: float, y: float) -> tuple[int, int]:
+    """Pixel (column, row) of a floor point in :meth:`SceneRenderer.top_down`'s image."""
+    xs = [p[0] for p in built.spec.footprint]
+    ys = [p[1] for p in built.spec.footprint]
+    extent = max(max(xs) - min(xs), max(ys) - min(ys)) + 0.6
+    cx, cy = (min(xs) + max(xs)) / 2, (min(ys) + max(ys)) / 2
+    scale = size / extent
+    return int(round(size / 2 + (x - cx) * scale)), int(round(size / 2 - (y - cy) * scale))
+
+
+def top_down_map(renderer: SceneRenderer, data: mujoco.MjData, grid: NavGrid | None = None) -> np.ndarray:
+    """The top-down view with the navigation grid drawn as dots."""
+    img = renderer.top_down(data)
+    if grid is not None:
+        img = np.ascontiguousarray(img)
+        for x, y in grid.points:
+            cv2.circle(img, world_to_topdown(renderer.built, img.shape[0], x, y), 2, (40, 200, 255), -1)
+    return img
+
+
+def ego_views(built: BuiltScene, grid: NavGrid, count: int, rng: np.random.Generator) -> list[View]:
+    """Egocentric viewpoints on the grid, each looking at a fixture from where it can be seen."""
+    fixtures = [i for i in built.spec.fixtures if i.parent is None and i.pos[2] < 0.3]
+    pts = grid.points
+    views = []
+    for k in rng.permutation(len(fixtures))[:count]:
+        target = fixtures[int(k)]
+        d = np.linalg.norm(pts - np.asarray(target.pos[:2]), axis=1)
+        ok = np.flatnonzero((d > 1.2) & (d < 2.5))
+        p = pts[ok[int(rng.integers(len(ok)))]] if ok.size else pts[int(np.argmin(np.abs(d - 1.5)))]
+        yaw = math.degrees(math.atan2(target.pos[1] - p[1], target.pos[0] - p[0]))
+        views.append(View((float(p[0]), float(p[1]), EYE_HEIGHT), yaw, 30.0))
+    return views
+
+
+def write_scene_pictures(built: BuiltScene, data: mujoco.MjData, grid: NavGrid, out: Path, views: int = 3,
+                         size: int = 300, shadows: bool = False, seed: int = 0) -> list[Path]:
+    """Write ``topdown.png`` and ``ego_<k>.png`` for a settled scene; return the paths."""
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    with SceneRenderer(built, 2 * size, 2 * size, shadows=shadows) as big:
+        paths.append(_save(out / "topdown.png", top_down_map(big, data, grid)))
+    with SceneRenderer(built, size, size, shadows=shadows) as renderer:
+        for k, view in enumerate(ego_views(built, grid, views, np.random.default_rng(seed))):
+            paths.append(_save(out / f"ego_{k}.png", renderer.rgb(data, view)))
+    return paths
+
+
+def _save(path: Path, rgb: np.ndarray) -> Path:
+    cv2.imwrite(str(path), cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR))
+    return path

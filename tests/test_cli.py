@@ -1,0 +1,33 @@
+"""The ``moca-sim`` command line: help, the scene verb, the demo verb and bad input."""
+
+import json
+import subprocess
+import sys
+
+from moca_sim.cli import main
+
+
+def run(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "moca_sim.cli", *args], capture_output=True, text=True)
+
+
+def test_help_explains_every_option():
+    out = run("scene", "--help").stdout
+    for option in ("--room-type", "--seed", "--split", "--out", "--size", "--views", "--shadows"):
+        assert option in out
+    assert "Kitchen" in out and "unseen" in out
+    assert run("--help").returncode == 0
+
+
+def test_scene_writes_spec_and_pictures(tmp_path):
+    assert main(["scene", "--room-type", "Bathroom", "--seed", "3", "--out", str(tmp_path), "--size", "64", "--views", "2"]) == 0
+    names = {p.name for p in tmp_path.iterdir()}
+    assert {"scene.json", "topdown.png", "ego_0.png", "ego_1.png", "summary.json"} <= names
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["scene_id"] == "Bathroom_3_seen" and summary["settled"]
+
+
+def test_bad_room_type_is_a_clear_error():
+    result = run("scene", "--room-type", "Garage", "--seed", "1", "--out", "x")
+    assert result.returncode == 2
+    assert "invalid choice: 'Garage'" in result.stderr and "Kitchen" in result.stderr
