@@ -70,13 +70,15 @@ class Surface:
     ``center`` is the middle of the region at the height of the supporting face; ``half``
     its half extents in x and y; ``clearance`` the free height above it (up to a shelf above,
     a cabinet's top or a drawer's rim). ``enclosed`` surfaces are inside a box that a door or
-    drawer closes (the fridge's shelves, a drawer's floor).
+    drawer closes (the fridge's shelves, a drawer's floor). A ``bar`` is a rail that things with
+    a ``rest_offset`` hang over (a towel holder's bar).
     """
 
     center: Vec3
     half: tuple[float, float]
     clearance: float
     enclosed: bool = False
+    bar: bool = False
 
 
 @dataclass(frozen=True)

@@ -258,7 +258,7 @@ class RoomBuilder:
             return False
         for i in self.rng.permutation(len(hosts)):
             placed = hosts[int(i)]
-            yaw = float(self.rng.choice([0.0, 90.0, 180.0, 270.0])) if shape.rest_offset == 0.0 else 0.0
+            yaw = 0.0 if placed.surface.bar else float(self.rng.choice([0.0, 90.0, 180.0, 270.0]))
             spot = self._surface_spot(placed, size, yaw, back=False, shape=shape)
             if spot is not None:
                 self.add(object_type, spot, placed.yaw + yaw, size, parent=placed.host.object_id)
@@ -272,8 +272,8 @@ class RoomBuilder:
         """A free bottom-centre position for a ``size`` box on a placed surface, or None."""
         s = placed.surface
         w, d = (size[0], size[1]) if round(yaw) % 180 == 0 else (size[1], size[0])
-        rest = shape.rest_offset if shape is not None else 0.0
-        hanging = rest > 0.0  # a towel over a bar: centred on the bar, hanging down both sides
+        hanging = s.bar and shape is not None and shape.rest_offset > 0.0
+        rest = shape.rest_offset if hanging else 0.0  # a towel over a bar hangs down both sides
         if size[2] - rest > s.clearance or w > 2 * s.half[0] or (d > 2 * s.half[1] and not hanging):
             return None
         hx, hy = s.half[0] - w / 2, max(0.0, s.half[1] - d / 2)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from moca_sim.catalog.meshes import inner_floor_height
 from moca_sim.catalog.parts import Mount, Part, Shape, Surface, block, box, capsule, cylinder, ellipsoid, mesh
 from moca_sim.catalog.shapes.cabinetry import PANEL, carcass, hinged_door, inner_floor, shelf
 
@@ -216,7 +217,8 @@ def _bin(size, rng, mesh_name: str, material: str) -> Shape:
     """An open-topped bin made from a committed unit mesh with a convex-decomposed collision."""
     w, d, h = size
     r = min(w, d)
-    return Shape((mesh(mesh_name, (r, r, h), material=material),), surfaces=(Surface((0.0, 0.0, 0.08 * h), (0.25 * r, 0.25 * r), 0.8 * h),))
+    floor = inner_floor_height(mesh_name) * h
+    return Shape((mesh(mesh_name, (r, r, h), material=material),), surfaces=(Surface((0.0, 0.0, floor), (0.25 * r, 0.25 * r), h - floor),))
 
 
 def garbage_can(size, rng) -> Shape:
