@@ -82,17 +82,17 @@ def room_palette(rng: np.random.Generator, split: str) -> dict[str, MaterialSpec
     chromatic = [f for f in families if f not in ("grey", "white", "black")]
     floor_family = "wood" if rng.random() < 0.6 else "tile"
     mats: dict[str, MaterialSpec] = {
-        "floor": MaterialSpec((1, 1, 1, 1), _texture(rng, floor_family, split), (4.0, 4.0), 0.2, 0.2),
+        "floor": MaterialSpec((1.0, 1.0, 1.0, 1.0), _texture(rng, floor_family, split), (4.0, 4.0), 0.2, 0.2),
         "wall": MaterialSpec(_colour(rng, str(rng.choice(["white", *chromatic]))), _texture(rng, "painted", split), (3.0, 3.0), 0.1, 0.1),
         "ceiling": MaterialSpec(_colour(rng, "white"), None, (1.0, 1.0), 0.0, 0.0, "white"),
         "metal": MaterialSpec((0.72, 0.72, 0.74, 1.0), None, (1.0, 1.0), 0.8, 0.8, "silver"),
         "dark": MaterialSpec(_colour(rng, "black"), None, (1.0, 1.0), 0.4, 0.5, "black"),
         "light": MaterialSpec(_colour(rng, "white"), None, (1.0, 1.0), 0.5, 0.6, "white"),
         "glass": MaterialSpec((0.75, 0.85, 0.9, 0.35), None, (1.0, 1.0), 0.9, 0.9, "clear"),
-        "stone": MaterialSpec((1, 1, 1, 1), _texture(rng, "stone", split), (1.0, 1.0), 0.5, 0.5),
+        "stone": MaterialSpec((1.0, 1.0, 1.0, 1.0), _texture(rng, "stone", split), (1.0, 1.0), 0.5, 0.5),
     }
     for i in range(2):
-        mats[f"wood{i}"] = MaterialSpec((1, 1, 1, 1), _texture(rng, "wood", split), (1.0, 1.0), 0.2, 0.3, "wooden")
+        mats[f"wood{i}"] = MaterialSpec((1.0, 1.0, 1.0, 1.0), _texture(rng, "wood", split), (1.0, 1.0), 0.2, 0.3, "wooden")
         family = str(rng.choice(chromatic))
         mats[f"fabric{i}"] = MaterialSpec(_colour(rng, family), _texture(rng, "fabric", split), (2.0, 2.0), 0.05, 0.05, family)
     for i in range(8):

@@ -18,13 +18,16 @@ import hashlib
 from collections.abc import Callable
 from functools import cache
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import trimesh
 from numpy.typing import ArrayLike
 
 from moca_sim.errors import MocaSimError, UnknownNameError
 from moca_sim.paths import ASSETS_DIR
+
+if TYPE_CHECKING:
+    import trimesh
 
 #: Angular segments of every surface of revolution.
 SECTIONS = 32
@@ -169,6 +172,8 @@ def make_unit_mesh(name: str) -> trimesh.Trimesh:
     outer, inner = unit_profile(name)
     vertices, faces = _revolve(np.vstack((outer, inner)), SECTIONS)
     vertices = np.round(vertices, DECIMALS) + 0.0  # + 0.0 turns −0.0 into 0.0
+    import trimesh  # only the asset tools need trimesh; scene building stays light
+
     return trimesh.Trimesh(vertices, faces, process=False)
 
 

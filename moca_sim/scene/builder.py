@@ -103,7 +103,20 @@ def build_scene(spec: SceneSpec) -> BuiltScene:
         _add_instance(mj, inst, meshes, joint_names)
 
     model = mj.compile()
+    _damp_rotation(model)
     return _tables(spec, model, joint_names)
+
+
+def _damp_rotation(model: mujoco.MjModel, time_constant: float = 0.5) -> None:
+    """Give every free body's rotation a damping of its inertia / ``time_constant``.
+
+    Air and cloth stiffness that MuJoCo does not model: a towel hung over a bar would otherwise
+    swing for tens of seconds. Falling and tipping are unaffected (their gravity torques are far
+    larger than the damping at the speeds they reach).
+    """
+    for j in np.flatnonzero(model.jnt_type == mujoco.mjtJoint.mjJNT_FREE):
+        dof = model.jnt_dofadr[j]
+        model.dof_damping[dof + 3:dof + 6] = model.body_inertia[model.jnt_bodyid[j]].max() / time_constant
 
 
 def _add_materials(mj: mujoco.MjSpec, materials: dict[str, MaterialSpec]) -> None:
@@ -128,20 +141,33 @@ def _add_shell(mj: mujoco.MjSpec, spec: SceneSpec) -> None:
     h = spec.ceiling_height
     world.add_geom(name="ceiling", type=mujoco.mjtGeom.mjGEOM_BOX, size=[hx, hy, 0.05], pos=[cx, cy, h + 0.05],
                    material="ceiling", group=GROUP_CEILING, contype=0, conaffinity=0)
+    n = len(spec.walls)
     for i, wall in enumerate(spec.walls):
-        for j, (a, b, z0, z1) in enumerate(_wall_pieces(wall)):
+        convex = (_left_turn(spec.walls[i - 1], wall), _left_turn(wall, spec.walls[(i + 1) % n]))
+        for j, (a, b, z0, z1) in enumerate(_wall_pieces(wall, convex)):
             _add_wall_piece(world, f"wall{i}_{j}", wall, a, b, z0, z1)
 
 
-def _wall_pieces(wall: Wall) -> list[tuple[float, float, float, float]]:
-    """The solid pieces of a wall, (from, to) along it and (bottom, top), around its openings."""
+def _left_turn(w0: Wall, w1: Wall) -> bool:
+    """Whether the corner from wall ``w0`` into wall ``w1`` is convex (the room turns left)."""
+    d0 = np.subtract(w0.end, w0.start)
+    d1 = np.subtract(w1.end, w1.start)
+    return float(d0[0] * d1[1] - d0[1] * d1[0]) > 0.0
+
+
+def _wall_pieces(wall: Wall, convex: tuple[bool, bool] = (True, True)) -> list[tuple[float, float, float, float]]:
+    """The solid pieces of a wall, (from, to) along it and (bottom, top), around its openings.
+
+    At a convex corner the wall runs on by its thickness to close the corner from outside; at
+    the inner corner of an L it stops there, or it would jut into the room.
+    """
     length = math.dist(wall.start, wall.end)
-    pieces, a = [], -wall.thickness
+    pieces, a = [], -wall.thickness if convex[0] else 0.0
     for op in sorted(wall.openings, key=lambda o: o.offset):
         pieces.append((a, op.offset, 0.0, wall.height))
         pieces.append((op.offset, op.offset + op.width, op.height, wall.height))
         a = op.offset + op.width
-    pieces.append((a, length + wall.thickness, 0.0, wall.height))
+    pieces.append((a, length + (wall.thickness if convex[1] else 0.0), 0.0, wall.height))
     return [p for p in pieces if p[1] - p[0] > 1e-6 and p[3] - p[2] > 1e-6]
 
 

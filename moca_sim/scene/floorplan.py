@@ -18,6 +18,7 @@ from moca_sim.scene.layout import DOOR_HEIGHT, DOOR_WIDTH, Shell
 STEP = 0.05  # candidate spacing along walls and across the room
 WALL_GAP = 0.02  # distance between a wall and what stands against it
 MARGIN = 0.02  # minimum gap between two footprints
+WALL_ITEM_GAP = 0.1  # minimum gap between two wall items, and between a wall item and a corner
 
 
 @dataclass(frozen=True)
@@ -34,17 +35,20 @@ class Spot:
 
 @dataclass
 class FloorPlan:
-    """Footprints taken, zones to keep clear, and wall spans used (with their height)."""
+    """Footprints taken (with their heights), zones to keep clear, and wall spans used by wall items."""
 
     shell: Shell
     taken: list[Rect] = field(default_factory=list)
+    heights: list[float] = field(default_factory=list)
     clear: list[Rect] = field(default_factory=list)
+    clear_heights: list[float] = field(default_factory=list)
     wall_spans: dict[int, list[tuple[float, float, float, float]]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if not self.shell.sides:  # a bare floor (single-instance scenes) has no door way
             return
         self.clear.append(self.shell.door_clearance())
+        self.clear_heights.append(DOOR_HEIGHT)
         side = self.shell.door_side
         self.wall_spans.setdefault(side, []).append(
             (self.shell.door_offset - 0.1, self.shell.door_offset + DOOR_WIDTH + 0.1, 0.0, DOOR_HEIGHT + 0.1)
@@ -64,10 +68,10 @@ class FloorPlan:
     def take(self, spot: Spot, height: float) -> None:
         """Record a placed thing: its footprint, clear zone and the wall span it covers."""
         self.taken.append(spot.footprint)
+        self.heights.append(height)
         if spot.clearance is not None:
             self.clear.append(spot.clearance)
-        if spot.side is not None and spot.span is not None:
-            self.wall_spans.setdefault(spot.side, []).append((spot.span[0], spot.span[1], 0.0, height))
+            self.clear_heights.append(height)
 
     def wall_spots(self, width: float, depth: float, clear_depth: float, sides: list[int] | None = None) -> list[Spot]:
         """Every place against a wall where a ``width × depth`` thing fits with its clear zone."""
@@ -96,23 +100,36 @@ class FloorPlan:
                     spots.append(Spot((round(float(x), 4), round(float(y), 4), 0.0), yaw, fp, clearance))
         return spots
 
-    def wall_item_spots(self, width: float, depth: float, z0: float, z1: float, sides: list[int] | None = None) -> list[Spot]:
-        """Every place on a wall for a ``width``-wide item spanning heights ``z0..z1``."""
+    def wall_item_spots(self, width: float, depth: float, z0: float, z1: float, sides: list[int] | None = None,
+                        below: float = 0.0) -> list[Spot]:
+        """Every place on a wall for a ``width``-wide item spanning heights ``z0..z1``.
+
+        The item keeps ``WALL_ITEM_GAP`` from other wall items and from the corners, and nothing
+        standing on the floor within its depth (plus what hangs from it) may reach up to
+        ``z0 - below`` (``below`` is the length of a towel hanging from a holder), nor may a door
+        swing through it.
+        """
         spots = []
+        low = z0 - below
         for side in self.shell.sides:
             if sides is not None and side.index not in sides:
                 continue
             used = self.wall_spans.get(side.index, [])
-            for a in np.arange(0.1, side.length - width - 0.1 + 1e-9, STEP):
+            g = WALL_ITEM_GAP
+            for a in np.arange(2 * g, side.length - width - 2 * g + 1e-9, STEP):
                 a = round(float(a), 3)
                 b = a + width
-                if any(a < u1 and u0 < b and z0 < h1 and h0 < z1 for u0, u1, h0, h1 in used):
+                if any(a - g < u1 and u0 < b + g and low - g < h1 and h0 < z1 + g for u0, u1, h0, h1 in used):
                     continue
+                fp = side.band(a, b, depth + 0.05)
+                if any(fp.overlaps(t) and h > low for t, h in zip(self.taken, self.heights)):
+                    continue
+                if any(fp.overlaps(c) and h > low for c, h in zip(self.clear, self.clear_heights)):
+                    continue  # where a door swings, up to the height of the door
                 cx, cy = side.point(a + width / 2, depth / 2)
-                fp = side.band(a, b, depth)
                 spots.append(Spot((round(cx, 4), round(cy, 4), round(z0, 4)), yaw_facing(*side.normal), fp, None, side.index, (a, b)))
         return spots
 
     def take_wall_item(self, spot: Spot, z0: float, z1: float) -> None:
-        """Record a wall item's span so that no other item overlaps it."""
+        """Record a wall item's span (from ``z0``, including anything hanging from it) so that no other item overlaps it."""
         self.wall_spans.setdefault(spot.side, []).append((spot.span[0], spot.span[1], z0, z1))

@@ -66,6 +66,7 @@ class PlacedSurface:
     surface: Surface
     center: tuple[float, float, float]
     yaw: float
+    clearance: float
     taken: list[Rect] = field(default_factory=list)
 
 
@@ -87,8 +88,13 @@ class RoomBuilder:
         """Draw a size for a class within its range."""
         return get_class(object_type).sample_size(self.rng)
 
-    def add(self, object_type: str, pos, yaw: float, size, parent: str | None = None, state: dict | None = None) -> Instance:
-        """Add an instance (and, for a fixture, the parts its shape mounts) to the room."""
+    def add(self, object_type: str, pos, yaw: float, size, parent: str | None = None, state: dict | None = None,
+            headroom: float = np.inf) -> Instance:
+        """Add an instance (and, for a fixture, the parts its shape mounts) to the room.
+
+        ``headroom`` is the free height above the instance's bottom where it stands (under a
+        shelf, say): its own surfaces offer no more than that.
+        """
         cls = get_class(object_type)
         pos = tuple(round(float(v), 4) for v in pos)
         yaw = float(round(yaw, 2) % 360)
@@ -108,10 +114,10 @@ class RoomBuilder:
         self._shapes[inst.object_id] = shape
         (self.objects if cls.kind == "object" else self.fixtures).append(inst)
         for surface in shape.surfaces:
-            self._add_surface(inst, surface, (0.0, 0.0, 0.0))
+            self._add_surface(inst, surface, (0.0, 0.0, 0.0), headroom)
         for link in shape.links:
             for surface in link.surfaces:
-                self._add_surface(inst, surface, link.anchor)
+                self._add_surface(inst, surface, link.anchor, headroom)
         for mount in shape.mounts:
             self.add(mount.object_type, to_world(pos, yaw, mount.center), yaw, mount.size, parent=inst.object_id)
         return inst
@@ -128,9 +134,10 @@ class RoomBuilder:
         self._ids.add(oid)
         return oid
 
-    def _add_surface(self, inst: Instance, surface: Surface, offset) -> None:
+    def _add_surface(self, inst: Instance, surface: Surface, offset, headroom: float) -> None:
         local = tuple(a + b for a, b in zip(surface.center, offset))
-        self.surfaces.append(PlacedSurface(inst, surface, to_world(inst.pos, inst.yaw, local), inst.yaw))
+        clearance = min(surface.clearance, headroom - local[2])
+        self.surfaces.append(PlacedSurface(inst, surface, to_world(inst.pos, inst.yaw, local), inst.yaw, clearance))
 
     # --- placing fixtures ------------------------------------------------------------------
     def pick(self, spots: list[Spot]) -> Spot | None:
@@ -206,25 +213,37 @@ class RoomBuilder:
             return None
         return self._take(object_type, Spot(pos, yaw, fp, clearance), size)
 
-    def place_on_wall(self, object_type: str, z_range: tuple[float, float], size=None, sides: list[int] | None = None) -> Instance | None:
-        """Hang a wall item with its bottom edge at a height drawn from ``z_range``."""
+    def place_on_wall(self, object_type: str, z_range: tuple[float, float], size=None, sides: list[int] | None = None,
+                      below: float = 0.0) -> Instance | None:
+        """Hang a wall item with its bottom edge at a height drawn from ``z_range``.
+
+        ``below`` keeps that much wall free under it, for what will hang from it.
+        """
         size = size or self.size_of(object_type)
         z0 = round(float(self.rng.uniform(*z_range)), 3)
-        spot = self.pick(self.plan.wall_item_spots(size[0], size[1], z0, z0 + size[2], sides))
+        spot = self.pick(self.plan.wall_item_spots(size[0], size[1], z0, z0 + size[2], sides, below))
         if spot is None:
             return None
-        self.plan.take_wall_item(spot, z0, z0 + size[2])
+        self.plan.take_wall_item(spot, z0 - below, z0 + size[2])
         inst = self.add(object_type, spot.pos, spot.yaw, size)
         self.spots[inst.object_id] = spot
         return inst
 
-    def place_on(self, host: Instance, object_type: str, size=None, back: bool = True, parent: bool = True) -> Instance | None:
-        """Stand an appliance or object on one of ``host``'s open surfaces, facing its front."""
+    def place_on(self, host: Instance, object_type: str, size=None, back: bool = True, parent: bool = True,
+                 side_margin: float = 0.0) -> Instance | None:
+        """Stand an appliance or object on one of ``host``'s open surfaces, facing its front.
+
+        ``side_margin`` keeps it that far from the surface's ends (room for a door to swing).
+        """
         size = size or self.size_of(object_type)
         for placed in self._host_surfaces(host):
-            spot = self._surface_spot(placed, size, yaw=0.0, back=back)
+            spot = self._surface_spot(placed, size, yaw=0.0, back=back, side_margin=side_margin)
             if spot is not None:
-                return self.add(object_type, spot, placed.yaw, size, parent=host.object_id if parent else None)
+                inst = self.add(object_type, spot, placed.yaw, size, parent=host.object_id if parent else None)
+                # what stands on a fixture makes it taller: wall items must clear it too
+                self.plan.taken.append(footprint(inst.pos, inst.yaw, inst.size))
+                self.plan.heights.append(inst.pos[2] + inst.size[2])
+                return inst
         return None
 
     # --- small objects ---------------------------------------------------------------------
@@ -261,22 +280,24 @@ class RoomBuilder:
             yaw = 0.0 if placed.surface.bar else float(self.rng.choice([0.0, 90.0, 180.0, 270.0]))
             spot = self._surface_spot(placed, size, yaw, back=False, shape=shape)
             if spot is not None:
-                self.add(object_type, spot, placed.yaw + yaw, size, parent=placed.host.object_id)
+                headroom = placed.center[2] + placed.clearance - spot[2]
+                self.add(object_type, spot, placed.yaw + yaw, size, parent=placed.host.object_id, headroom=headroom)
                 return True
         return False
 
     def _host_surfaces(self, host: Instance) -> list[PlacedSurface]:
         return [p for p in self.surfaces if p.host is host and not p.surface.enclosed]
 
-    def _surface_spot(self, placed: PlacedSurface, size, yaw: float, back: bool, shape: Shape | None = None):
+    def _surface_spot(self, placed: PlacedSurface, size, yaw: float, back: bool, shape: Shape | None = None,
+                      side_margin: float = 0.0):
         """A free bottom-centre position for a ``size`` box on a placed surface, or None."""
         s = placed.surface
         w, d = (size[0], size[1]) if round(yaw) % 180 == 0 else (size[1], size[0])
         hanging = s.bar and shape is not None and shape.rest_offset > 0.0
         rest = shape.rest_offset if hanging else 0.0  # a towel over a bar hangs down both sides
-        if size[2] - rest > s.clearance or w > 2 * s.half[0] or (d > 2 * s.half[1] and not hanging):
+        if size[2] - rest > placed.clearance or w + 2 * side_margin > 2 * s.half[0] or (d > 2 * s.half[1] and not hanging):
             return None
-        hx, hy = s.half[0] - w / 2, max(0.0, s.half[1] - d / 2)
+        hx, hy = s.half[0] - w / 2 - side_margin, max(0.0, s.half[1] - d / 2)
         for _ in range(12):
             lx = float(self.rng.uniform(-hx, hx))
             ly = -hy if back else (0.0 if hanging else float(self.rng.uniform(-hy, hy)))

@@ -68,8 +68,9 @@ def kitchen(room: RoomBuilder) -> None:
         if extra is not None:
             counters.append(extra)
     for appliance in ("Microwave", "CoffeeMachine", "Toaster"):
+        margin = 0.12 if appliance == "Microwave" else 0.0  # its door swings out sideways
         for host in room.rng.permutation(len(counters)):
-            if room.place_on(counters[int(host)], appliance) is not None:
+            if room.place_on(counters[int(host)], appliance, side_margin=margin) is not None:
                 break
     room.place_at_wall("GarbageCan", clear=0.4, prefer_corner=True)
     table = room.place_free("DiningTable", margin=0.8) if room.rng.random() < 0.6 else None
@@ -146,12 +147,12 @@ def bathroom(room: RoomBuilder) -> None:
     if room.rng.random() < 0.4:
         room.place_at_wall("Shelf", size=(0.6, 0.3, 1.4), clear=0.6)
     if tub is not None:
-        room.place_on_wall("TowelHolder", (1.05, 1.2), sides=[room.wall_side(tub)])
-    room.place_on_wall("TowelHolder", (1.05, 1.2))
+        room.place_on_wall("TowelHolder", (1.05, 1.2), sides=[room.wall_side(tub)], below=0.85)
+    room.place_on_wall("TowelHolder", (1.05, 1.2), below=0.85)
     if vanity is not None:
         room.place_on_wall("Mirror", (1.15, 1.25), sides=[room.wall_side(vanity)])
-        room.place_on_wall("HandTowelHolder", (1.1, 1.2), sides=[room.wall_side(vanity)])
-    room.place_on_wall("HandTowelHolder", (1.1, 1.2))
+        room.place_on_wall("HandTowelHolder", (1.1, 1.2), sides=[room.wall_side(vanity)], below=0.6)
+    room.place_on_wall("HandTowelHolder", (1.1, 1.2), below=0.6)
     if toilet is not None:
         room.place_on_wall("ToiletPaperHanger", (0.65, 0.75), sides=[room.wall_side(toilet)])
     room.place_on_wall("ToiletPaperHanger", (0.65, 0.75))

@@ -77,16 +77,19 @@ def check_drift(built: BuiltScene, data: mujoco.MjData, report: ValidityReport, 
 
 
 def check_articulations(built: BuiltScene, data: mujoco.MjData, report: ValidityReport, steps: int = 8) -> None:
-    """Sweep every joint through its range (kinematically) and look for contacts with neighbours.
+    """Sweep every fixture's joints through their range (kinematically) and look for contacts with neighbours.
 
-    Free objects are left out (what lies in a drawer rides with it under physics); a contact of
-    the moving link with another fixture, appliance, wall or the floor is a blocked joint.
+    Free objects are left out, both as movers (a box's lid: a box can be picked up and opened
+    elsewhere) and as obstacles (what lies in a drawer rides with it under physics); a contact
+    of the moving link with another fixture, appliance, wall or the floor is a blocked joint.
     """
     model = built.model
     free = set(built.free_qpos)
     probe = mujoco.MjData(model)
     subtree = _link_geoms(model)
     for j in built.joints:
+        if j.object_id in free:
+            continue
         body = model.jnt_bodyid[j.joint_id]
         moving = subtree[body]
         probe.qpos[:] = data.qpos

@@ -26,13 +26,13 @@ def test_same_inputs_same_bytes():
 
 
 _HASH_SCRIPT = """
-import hashlib, sys, mujoco
+import hashlib, sys, mujoco, numpy as np
 from moca_sim.scene import generate_scene, build_scene
 spec = generate_scene(sys.argv[1], int(sys.argv[2]), sys.argv[3])
 model = build_scene(spec).model
-buf = bytearray(mujoco.mj_sizeModel(model))
+buf = np.zeros(mujoco.mj_sizeModel(model), dtype=np.uint8)
 mujoco.mj_saveModel(model, None, buf)
-print(spec.hash(), hashlib.sha256(bytes(buf)).hexdigest())
+print(spec.hash(), hashlib.sha256(buf.tobytes()).hexdigest())
 """
 
 
