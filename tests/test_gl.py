@@ -22,3 +22,10 @@ def test_user_choice_is_kept():
 def test_gl_check_renders():
     result = subprocess.run([sys.executable, "-m", "moca_sim.gl_check"], capture_output=True, text=True)
     assert result.returncode == 0, result.stderr
+
+
+def test_gl_failure_names_the_packages_to_install():
+    env = dict(os.environ, MUJOCO_GL="no-such-backend")
+    result = subprocess.run([sys.executable, "-m", "moca_sim.gl_check"], capture_output=True, text=True, env=env)
+    assert result.returncode == 1
+    assert "apt-get install" in result.stderr and "libegl1" in result.stderr

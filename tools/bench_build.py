@@ -18,8 +18,8 @@ import mujoco
 import numpy as np
 from dm_control import mjcf
 
-from moca_sim.catalog.shapes.registry import make_shape
 from moca_sim.catalog import ROOM_TYPES, get_class
+from moca_sim.catalog.shapes.registry import make_shape
 from moca_sim.scene import generate_scene
 from moca_sim.scene.spec import SceneSpec
 

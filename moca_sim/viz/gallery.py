@@ -5,29 +5,34 @@ from __future__ import annotations
 import math
 
 import cv2
+import mujoco
 import numpy as np
 from tqdm import tqdm
 
 from moca_sim.catalog import CLASSES
+from moca_sim.scene.builder import build_scene
 from moca_sim.scene.generate import single_instance_scene
-from moca_sim.scene.settle import build_settled
 from moca_sim.sim.render import SceneRenderer, View
 
 
 def render_class(object_type: str, seed: int = 0, size: int = 200, style_split: str = "seen") -> np.ndarray:
-    """One class alone on a bare floor, seen from the front and a little above, framed to fit."""
+    """One class alone on a bare floor, as designed (before physics), seen from its front-right
+    and a little above, framed so that its bounding sphere fills the view."""
     spec = single_instance_scene(object_type, seed, style_split)
-    built, data, _ = build_settled(spec)
-    inst = spec.instance(next(i.object_id for i in spec.instances if i.object_type == object_type))
-    w, d, h = inst.size
-    radius = max(w, d, h) * 0.75 + 0.05
-    dist = radius / math.tan(math.radians(45.0)) + d / 2
-    pitch = 25.0
-    cz = inst.pos[2] + h / 2
-    eye = (inst.pos[0] + dist * 0.35, inst.pos[1] + dist * 0.94, cz + dist * math.sin(math.radians(pitch)))
-    yaw = math.degrees(math.atan2(inst.pos[1] - eye[1], inst.pos[0] - eye[0]))
+    built = build_scene(spec)
+    data = mujoco.MjData(built.model)
+    mujoco.mj_forward(built.model, data)
+    inst = next(i for i in spec.instances if i.object_type == object_type)
+    radius = 0.5 * float(np.linalg.norm(inst.size))
+    dist = max(0.08, 1.8 * radius)
+    pitch, turn = 25.0, math.radians(70.0)
+    center = np.array([inst.pos[0], inst.pos[1], inst.pos[2] + inst.size[2] / 2])
+    offset = dist * np.array([math.cos(turn) * math.cos(math.radians(pitch)), math.sin(turn) * math.cos(math.radians(pitch)),
+                              math.sin(math.radians(pitch))])
+    eye = center + offset
+    yaw = math.degrees(math.atan2(-offset[1], -offset[0]))
     with SceneRenderer(built, size, size) as renderer:
-        return renderer.rgb(data, View(eye, yaw, pitch))
+        return renderer.rgb(data, View(tuple(eye), yaw, pitch))
 
 
 def gallery(size: int = 160, columns: int = 10, seed: int = 0, style_split: str = "seen") -> np.ndarray:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from moca_sim.catalog.meshes import inner_floor_height
-from moca_sim.catalog.parts import Mount, Part, Shape, Surface, block, box, capsule, cylinder, ellipsoid, mesh
+from moca_sim.catalog.parts import Mount, Part, Shape, Surface, block, cylinder, ellipsoid, mesh
 from moca_sim.catalog.shapes.cabinetry import PANEL, carcass, hinged_door, inner_floor, shelf
 
 
