@@ -156,3 +156,6 @@ SLICED_FORM = {
     "Tomato": "TomatoSliced",
     "Egg": "EggCracked",
 }
+
+#: Toggleable classes that light the room when on: the builder gives each a bulb.
+LIGHT_SOURCES = frozenset({"DeskLamp", "FloorLamp"})

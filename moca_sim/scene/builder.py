@@ -10,6 +10,7 @@ objects render their visual mesh and collide through the committed convex decomp
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import mujoco
@@ -17,8 +18,9 @@ import numpy as np
 
 from moca_sim.catalog import get_class
 from moca_sim.catalog.materials import MaterialSpec
+from moca_sim.catalog.table import LIGHT_SOURCES
 from moca_sim.catalog.meshes import collision_hulls, visual_mesh
-from moca_sim.catalog.parts import Link, Part
+from moca_sim.catalog.parts import Link, Part, Surface
 from moca_sim.catalog.shapes.registry import make_shape
 from moca_sim.catalog.textures import load_texture
 from moca_sim.scene.spec import Instance, SceneSpec, Wall
@@ -38,7 +40,8 @@ OBJECT_DENSITY = 500.0  # kg/m³, for free objects (hollow things weigh less tha
 
 @dataclass(frozen=True)
 class JointInfo:
-    """One articulation: the fixture it belongs to, its link name, joint id, qpos address, range."""
+    """One articulation: its instance, link name, joint id, qpos/dof addresses, range, and the
+    position actuator that drives it (``actuator_id``; its ``ctrl`` is the joint's target)."""
 
     object_id: str
     link: str
@@ -47,6 +50,16 @@ class JointInfo:
     dof_adr: int
     kind: str
     range: tuple[float, float]
+    actuator_id: int
+
+
+@dataclass(frozen=True)
+class SurfaceInfo:
+    """A surface of an instance, expressed in the frame of body ``body_id`` (the instance's or its link's)."""
+
+    object_id: str
+    body_id: int
+    surface: Surface
 
 
 @dataclass
@@ -66,13 +79,18 @@ class BuiltScene:
     root_body: dict[str, int]
     free_qpos: dict[str, int]
     joints: list[JointInfo]
+    surfaces: list[SurfaceInfo]
 
     def instance_index(self, object_id: str) -> int:
         return self.object_ids.index(object_id)
 
 
-def build_scene(spec: SceneSpec) -> BuiltScene:
-    """Compile ``spec`` into a MuJoCo model and its instance tables."""
+def build_scene(spec: SceneSpec, extend: Callable[[mujoco.MjSpec], None] | None = None) -> BuiltScene:
+    """Compile ``spec`` into a MuJoCo model and its instance tables.
+
+    ``extend`` may add bodies of its own (the simulator's agent) to the MjSpec before it is
+    compiled; their geoms map to no instance.
+    """
     mj = mujoco.MjSpec()
     mj.modelname = spec.scene_id
     mj.compiler.degree = False
@@ -99,12 +117,31 @@ def build_scene(spec: SceneSpec) -> BuiltScene:
 
     meshes: dict[tuple, tuple[str, list[str]]] = {}
     joint_names: list[tuple[str, str, str, str, tuple[float, float]]] = []
+    surfaces: list[tuple[str, str, Surface]] = []
     for inst in spec.instances:
-        _add_instance(mj, inst, meshes, joint_names)
+        _add_instance(mj, inst, meshes, joint_names, surfaces)
+    if extend is not None:
+        extend(mj)
 
     model = mj.compile()
     _damp_rotation(model)
-    return _tables(spec, model, joint_names)
+    _tune_servos(model)
+    return _tables(spec, model, joint_names, surfaces)
+
+
+def _tune_servos(model: mujoco.MjModel, period: float = 0.25) -> None:
+    """Make every door and drawer servo critically damped with this natural period, for its own inertia.
+
+    A fridge door and a drawer differ a hundredfold in inertia; gains from the joint-space
+    inertia make both follow their target in about ``period`` seconds without overshoot.
+    """
+    omega = 2 * math.pi / period
+    for a in range(model.nu):
+        dof = model.jnt_dofadr[model.actuator_trnid[a, 0]]
+        inertia = model.dof_M0[dof]  # the joint-space inertia at the reference pose
+        kp, kv = inertia * omega**2, 2 * inertia * omega
+        model.actuator_gainprm[a, 0] = kp
+        model.actuator_biasprm[a, 1:3] = (-kp, -kv)
 
 
 def _damp_rotation(model: mujoco.MjModel, time_constant: float = 0.5) -> None:
@@ -194,7 +231,7 @@ def _euler_quat(euler_deg) -> list[float]:
     return q.tolist()
 
 
-def _add_instance(mj, inst: Instance, meshes: dict, joint_names: list) -> None:
+def _add_instance(mj, inst: Instance, meshes: dict, joint_names: list, surfaces: list) -> None:
     cls = get_class(inst.object_type)
     shape = make_shape(inst.object_type, inst.size, inst.shape_seed)
     body = mj.worldbody.add_body(name=inst.object_id, pos=list(inst.pos), quat=_yaw_quat(math.radians(inst.yaw)))
@@ -203,8 +240,15 @@ def _add_instance(mj, inst: Instance, meshes: dict, joint_names: list) -> None:
         body.add_freejoint(name=f"{inst.object_id}/free")
     for k, part in enumerate(shape.parts):
         _add_part(mj, body, f"{inst.object_id}/{k}", part, inst, meshes, free)
+    if inst.object_type in LIGHT_SOURCES:
+        bulb = body.add_light(name=f"{inst.object_id}/bulb", pos=[0.0, 0.0, 0.8 * inst.size[2]], diffuse=[0.9, 0.8, 0.55],
+                              castshadow=False, active=bool(inst.state.get("isToggled", False)))
+        bulb.type = mujoco.mjtLightType.mjLIGHT_POINT
+        bulb.attenuation = [0.3, 0.4, 0.3]
+    surfaces += [(inst.object_id, inst.object_id, s) for s in shape.surfaces]
     for link in shape.links:
         _add_link(mj, body, inst, link, meshes, free, joint_names)
+        surfaces += [(inst.object_id, f"{inst.object_id}/{link.name}", s) for s in link.surfaces]
 
 
 def _add_link(mj, body, inst: Instance, link: Link, meshes: dict, free: bool, joint_names: list) -> None:
@@ -220,6 +264,10 @@ def _add_link(mj, body, inst: Instance, link: Link, meshes: dict, free: bool, jo
     )
     for k, part in enumerate(link.parts):
         _add_part(mj, child, f"{inst.object_id}/{link.name}/{k}", part, inst, meshes, free)
+    # a position servo holds the joint where it was put and drives it when opened or closed
+    act = mj.add_actuator(name=f"{jname}/servo", target=jname, trntype=mujoco.mjtTrn.mjTRN_JOINT,
+                          ctrlrange=[lo, hi], ctrllimited=mujoco.mjtLimited.mjLIMITED_TRUE)
+    act.set_to_position(kp=1.0, kv=0.1)  # gains are set from the link's inertia once compiled
     joint_names.append((inst.object_id, link.name, jname, link.joint, (lo, hi)))
 
 
@@ -268,7 +316,7 @@ def _mesh_assets(mj, part: Part, meshes: dict) -> tuple[str, list[str]]:
     return meshes[key]
 
 
-def _tables(spec: SceneSpec, model: mujoco.MjModel, joint_names: list) -> BuiltScene:
+def _tables(spec: SceneSpec, model: mujoco.MjModel, joint_names: list, surfaces: list) -> BuiltScene:
     object_ids = [inst.object_id for inst in spec.instances]
     index = {oid: i for i, oid in enumerate(object_ids)}
     body_instance = np.full(model.nbody, -1, dtype=np.int32)
@@ -276,6 +324,8 @@ def _tables(spec: SceneSpec, model: mujoco.MjModel, joint_names: list) -> BuiltS
     for b in range(1, model.nbody):
         root = model.body_rootid[b]
         name = model.body(root).name
+        if name not in index:  # a body that ``extend`` added
+            continue
         body_instance[b] = index[name]
         if b == root:
             root_body[name] = b
@@ -288,5 +338,8 @@ def _tables(spec: SceneSpec, model: mujoco.MjModel, joint_names: list) -> BuiltS
     joints = []
     for oid, link, jname, kind, rng in joint_names:
         j = model.joint(jname).id
-        joints.append(JointInfo(oid, link, j, int(model.jnt_qposadr[j]), int(model.jnt_dofadr[j]), kind, rng))
-    return BuiltScene(spec, model, object_ids, [i.object_type for i in spec.instances], geom_instance, body_instance, root_body, free_qpos, joints)
+        act = model.actuator(f"{jname}/servo").id
+        joints.append(JointInfo(oid, link, j, int(model.jnt_qposadr[j]), int(model.jnt_dofadr[j]), kind, rng, act))
+    surface_table = [SurfaceInfo(oid, model.body(body).id, s) for oid, body, s in surfaces]
+    return BuiltScene(spec, model, object_ids, [i.object_type for i in spec.instances], geom_instance, body_instance,
+                      root_body, free_qpos, joints, surface_table)

@@ -1,0 +1,284 @@
+"""What interactions do to the world: pick up, put, open, close, toggle, slice, and the state rules.
+
+Effects are physical: a picked-up object stops colliding and rides in front of the camera; a put
+object is set on a free spot of the receptacle's surface and the physics settles it; opening and
+closing drive the joint's servo through its range while the physics runs, so that what lies in a
+drawer moves with it. State rules (ALFRED's): a closed microwave switched on heats and cooks what
+is in it; a burner whose knob is on heats the pan or pot on it and what is in that; closing a
+fridge cools what is in it; a faucet switched on cleans what lies in its basin.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import mujoco
+import numpy as np
+
+from moca_sim.catalog import get_class
+from moca_sim.sim.metadata import inside, receptacle_chain, surface_frame
+
+if TYPE_CHECKING:
+    from moca_sim.sim.simulator import Simulator
+
+HAND_AHEAD, HAND_DROP = 0.45, 0.3  # where a held object rides: ahead of and below the eye
+OPEN_TIME, PUT_SETTLE = 0.6, 0.6  # simulated seconds to drive a joint, to let a put object settle
+KNIVES = ("Knife", "ButterKnife")
+
+
+def apply(sim: Simulator, action: str, object_id: str) -> tuple[bool, str]:
+    """Carry out ``action`` on ``object_id`` (already selected); return (success, error message)."""
+    return _HANDLERS[action](sim, object_id)
+
+
+# --- holding ---------------------------------------------------------------------------------
+def carry(sim: Simulator, object_id: str) -> None:
+    """Set a held object in front of the camera, facing where the agent faces."""
+    adr = sim.built.free_qpos[object_id]
+    fx, fy = sim.pose.forward
+    x, y = sim.pose.position
+    inst = sim.spec.instance(object_id)
+    z = sim.config.eye_height - HAND_DROP - inst.size[2] / 2
+    sim.data.qpos[adr:adr + 3] = (x + fx * HAND_AHEAD, y + fy * HAND_AHEAD, z)
+    yaw = np.radians(90.0 - sim.pose.rotation)
+    sim.data.qpos[adr + 3:adr + 7] = (np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2))
+    dof = sim.built.model.jnt_dofadr[sim.built.model.body_jntadr[sim.built.root_body[object_id]]]
+    sim.data.qvel[dof:dof + 6] = 0.0
+
+
+def _set_held_physics(sim: Simulator, object_id: str, held: bool) -> None:
+    """A held object neither collides nor falls; a released one does both again."""
+    model, built = sim.built.model, sim.built
+    geoms = np.flatnonzero(built.geom_instance == built.instance_index(object_id))
+    collide = sim._collide_masks.setdefault(object_id, (model.geom_contype[geoms].copy(), model.geom_conaffinity[geoms].copy()))
+    model.geom_contype[geoms] = 0 if held else collide[0]
+    model.geom_conaffinity[geoms] = 0 if held else collide[1]
+    body = built.root_body[object_id]
+    model.body_gravcomp[body] = 1.0 if held else 0.0
+
+
+def pickup(sim: Simulator, object_id: str) -> tuple[bool, str]:
+    if sim.held is not None:
+        return False, f"the hand already holds {sim.held}"
+    for parent in receptacle_chain(sim, object_id):
+        cls = get_class(sim.built.object_types[sim.built.instance_index(parent)])
+        if cls.openable and not sim.states[parent].isOpen:
+            return False, f"{object_id} is inside {parent}, which is closed"
+    sim.held = object_id
+    sim.states[object_id].isPickedUp = True
+    _set_held_physics(sim, object_id, True)
+    # what rides in a picked-up receptacle (a pencil in a mug) stays where it was: ALFRED lifts only the object
+    carry(sim, object_id)
+    mujoco.mj_forward(sim.built.model, sim.data)
+    return True, ""
+
+
+def put(sim: Simulator, receptacle: str) -> tuple[bool, str]:
+    if sim.held is None:
+        return False, "PutObject needs an object in the hand"
+    held = sim.held
+    held_type = sim.built.object_types[sim.built.instance_index(held)]
+    rec_cls = get_class(sim.built.object_types[sim.built.instance_index(receptacle)])
+    if held_type not in rec_cls.accepts:
+        return False, f"a {rec_cls.name} does not accept a {held_type}"
+    if rec_cls.openable and not sim.states[receptacle].isOpen:
+        return False, f"{receptacle} is closed"
+    spot = _free_spot(sim, receptacle, held)
+    if spot is None:
+        return False, f"no free space for the {held_type} on or in {receptacle}"
+    pos, quat = spot
+    adr = sim.built.free_qpos[held]
+    _set_held_physics(sim, held, False)
+    sim.data.qpos[adr:adr + 3] = pos
+    sim.data.qpos[adr + 3:adr + 7] = quat
+    sim.held = None
+    sim.states[held].isPickedUp = False
+    _run(sim, PUT_SETTLE)
+    sim._cache = {}
+    _after_put(sim, held, receptacle)
+    return True, ""
+
+
+def _free_spot(sim: Simulator, receptacle: str, held: str):
+    """A position (bottom centre) and orientation for the held object on a surface of ``receptacle``."""
+    inst = sim.spec.instance(held)
+    w, d, h = inst.size
+    rng = np.random.default_rng([sim.steps, sim.built.instance_index(receptacle)])
+    others = [o for o in sim.built.free_qpos if o != held]
+    other_pos = np.array([sim.data.qpos[sim.built.free_qpos[o]:sim.built.free_qpos[o] + 3] for o in others]).reshape(-1, 3)
+    other_r = np.array([0.5 * max(sim.spec.instance(o).size[:2]) for o in others])
+    r = 0.5 * max(w, d)
+    for info in sim.built.surfaces:
+        if info.object_id != receptacle:
+            continue
+        s = info.surface
+        if h > s.clearance or 2 * r > 2 * max(s.half) + 0.02:
+            continue
+        center, xmat = surface_frame(sim, info)
+        hx, hy = max(0.0, s.half[0] - r), max(0.0, s.half[1] - r)
+        for k in range(24):
+            local = np.array([0.0, 0.0]) if k == 0 else rng.uniform([-hx, -hy], [hx, hy])
+            world = center + xmat @ np.array([local[0], local[1], 0.0])
+            if other_pos.size:
+                near = np.linalg.norm(other_pos[:, :2] - world[:2], axis=1) < (other_r + r + 0.005)
+                level = np.abs(other_pos[:, 2] - world[2]) < 0.25
+                if np.any(near & level):
+                    continue
+            yaw = np.arctan2(xmat[1, 0], xmat[0, 0])
+            return world + np.array([0.0, 0.0, 0.003]), np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
+    return None
+
+
+def _after_put(sim: Simulator, obj: str, receptacle: str) -> None:
+    """Rules that fire when something arrives: on a lit burner it heats, in running water it is cleaned."""
+    name = sim.built.object_types[sim.built.instance_index(receptacle)]
+    if name == "StoveBurner" and _burner_on(sim, receptacle):
+        for o in [obj, *inside(sim, obj)]:
+            sim.states.heat(o)
+    if name in ("SinkBasin", "BathtubBasin") and _faucet_on(sim, receptacle):
+        for o in [obj, *inside(sim, obj)]:
+            sim.states.clean(o)
+
+
+# --- opening ---------------------------------------------------------------------------------
+def _drive(sim: Simulator, object_id: str, opening: bool) -> tuple[bool, str]:
+    joints = [j for j in sim.built.joints if j.object_id == object_id]
+    if not joints:
+        return False, f"{object_id} has nothing to open"
+    st = sim.states[object_id]
+    if st.isOpen == opening:
+        return False, f"{object_id} is already {'open' if opening else 'closed'}"
+    if opening and sim.built.object_types[sim.built.instance_index(object_id)] == "Microwave" and st.isToggled:
+        return False, "the microwave is running; switch it off first"
+    goal = [j.range[1] if opening else j.range[0] for j in joints]
+    start = [sim.data.ctrl[j.actuator_id] for j in joints]
+    _ramp(sim, joints, start, goal)
+    reached = all(abs(sim.data.qpos[j.qpos_adr] - g) < 0.1 * (j.range[1] - j.range[0]) for j, g in zip(joints, goal))
+    if not reached:  # blocked: go back to where it was
+        _ramp(sim, joints, [sim.data.qpos[j.qpos_adr] for j in joints], start)
+        return False, f"{object_id} is blocked and cannot {'open' if opening else 'close'}"
+    st.isOpen = opening
+    sim._cache = {}
+    if not opening and sim.built.object_types[sim.built.instance_index(object_id)] == "Fridge":
+        for o in inside(sim, object_id):
+            sim.states.cool(o)
+    return True, ""
+
+
+def open_object(sim: Simulator, object_id: str) -> tuple[bool, str]:
+    return _drive(sim, object_id, True)
+
+
+def close_object(sim: Simulator, object_id: str) -> tuple[bool, str]:
+    return _drive(sim, object_id, False)
+
+
+# --- toggling --------------------------------------------------------------------------------
+def _toggle(sim: Simulator, object_id: str, on: bool) -> tuple[bool, str]:
+    st = sim.states[object_id]
+    if st.isToggled == on:
+        return False, f"{object_id} is already {'on' if on else 'off'}"
+    name = sim.built.object_types[sim.built.instance_index(object_id)]
+    if name == "Microwave" and on and st.isOpen:
+        return False, "close the microwave before switching it on"
+    st.isToggled = on
+    model = sim.built.model
+    bulb = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_LIGHT, f"{object_id}/bulb")
+    if bulb >= 0:
+        model.light_active[bulb] = on
+    if on and name == "Microwave":
+        for o in inside(sim, object_id):
+            sim.states.heat(o)
+    if on and name == "StoveKnob":
+        burner = _burner_of(sim, object_id)
+        if burner is not None:
+            for o in inside(sim, burner):
+                sim.states.heat(o)
+    if on and name == "Faucet":
+        for basin in _basins_of(sim, object_id):
+            for o in inside(sim, basin):
+                sim.states.clean(o)
+    return True, ""
+
+
+def toggle_on(sim: Simulator, object_id: str) -> tuple[bool, str]:
+    return _toggle(sim, object_id, True)
+
+
+def toggle_off(sim: Simulator, object_id: str) -> tuple[bool, str]:
+    return _toggle(sim, object_id, False)
+
+
+def _siblings(sim: Simulator, object_id: str, object_type: str) -> list[str]:
+    """Parts of the same fixture as ``object_id`` of class ``object_type``, in mount order."""
+    parent = sim.spec.instance(object_id).parent
+    return [i.object_id for i in sim.spec.fixtures if i.parent == parent and i.object_type == object_type]
+
+
+def _burner_of(sim: Simulator, knob: str) -> str | None:
+    """The burner a stove knob controls: the k-th knob of a stove works its k-th burner."""
+    knobs, burners = _siblings(sim, knob, "StoveKnob"), _siblings(sim, knob, "StoveBurner")
+    k = knobs.index(knob)
+    return burners[k] if k < len(burners) else None
+
+
+def _burner_on(sim: Simulator, burner: str) -> bool:
+    knobs, burners = _siblings(sim, burner, "StoveKnob"), _siblings(sim, burner, "StoveBurner")
+    k = burners.index(burner)
+    return k < len(knobs) and sim.states[knobs[k]].isToggled
+
+
+def _basins_of(sim: Simulator, faucet: str) -> list[str]:
+    return _siblings(sim, faucet, "SinkBasin") + _siblings(sim, faucet, "BathtubBasin")
+
+
+def _faucet_on(sim: Simulator, basin: str) -> bool:
+    return any(sim.states[f].isToggled for f in _siblings(sim, basin, "Faucet"))
+
+
+# --- slicing ---------------------------------------------------------------------------------
+def slice_object(sim: Simulator, object_id: str) -> tuple[bool, str]:
+    held = sim.held
+    if held is None or sim.built.object_types[sim.built.instance_index(held)] not in KNIVES:
+        return False, "SliceObject needs a knife in the hand"
+    if sim.states[object_id].isSliced:
+        return False, f"{object_id} is already sliced"
+    return False, "slicing is not implemented yet"
+
+
+def _ramp(sim: Simulator, joints, start: list[float], goal: list[float]) -> None:
+    """Move the joints' servo targets smoothly from ``start`` to ``goal`` over ``OPEN_TIME`` while
+    the physics runs (gently enough that what lies in a drawer rides along), then let it settle."""
+    model, data = sim.built.model, sim.data
+    chunks = int(round(OPEN_TIME / model.opt.timestep / 25))
+    for c in range(1, chunks + 1):
+        t = c / chunks
+        s = t * t * (3 - 2 * t)
+        for j, a, b in zip(joints, start, goal):
+            data.ctrl[j.actuator_id] = a + (b - a) * s
+        mujoco.mj_step(model, data, nstep=25)
+        if sim.held is not None:
+            carry(sim, sim.held)
+    _run(sim, 0.3)
+
+
+def _run(sim: Simulator, seconds: float) -> None:
+    """Step the physics (the held object riding along) for ``seconds`` or until everything is still."""
+    model, data = sim.built.model, sim.data
+    for _ in range(int(round(seconds / model.opt.timestep / 25))):
+        mujoco.mj_step(model, data, nstep=25)
+        if sim.held is not None:
+            carry(sim, sim.held)
+    mujoco.mj_forward(model, data)
+
+
+_HANDLERS = {
+    "PickupObject": pickup,
+    "PutObject": put,
+    "OpenObject": open_object,
+    "CloseObject": close_object,
+    "ToggleObjectOn": toggle_on,
+    "ToggleObjectOff": toggle_off,
+    "SliceObject": slice_object,
+}
+

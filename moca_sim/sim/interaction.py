@@ -1,0 +1,71 @@
+"""Choosing the object an interaction means: ALFRED's mask rule, and the object-id form.
+
+A boolean mask selects, among the instances it covers, the one with the highest IoU between the
+mask and that instance's visible pixels, keeping only instances the action can apply to, never
+the held object, and only within the visibility distance (1.5 m, to the instance's nearest point).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from moca_sim.catalog import get_class
+from moca_sim.catalog.classes import ObjectClass
+from moca_sim.errors import InvalidValueError
+
+
+def applies(action: str, cls: ObjectClass) -> bool:
+    """Whether ``action`` can apply to an instance of ``cls`` at all (before its state is considered)."""
+    return {
+        "PickupObject": cls.pickupable,
+        "PutObject": cls.receptacle,
+        "OpenObject": cls.openable,
+        "CloseObject": cls.openable,
+        "ToggleObjectOn": cls.toggleable,
+        "ToggleObjectOff": cls.toggleable,
+        "SliceObject": cls.sliceable,
+    }[action]
+
+
+def check_mask(mask: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    """Validate an interaction mask: a boolean array of the frame's shape (H, W)."""
+    if not isinstance(mask, np.ndarray):
+        raise InvalidValueError(f"interaction mask must be a numpy bool array of shape {shape}, got {type(mask).__name__}")
+    if mask.dtype != np.bool_:
+        raise InvalidValueError(f"interaction mask must have dtype bool, got {mask.dtype} (expected shape {shape}, dtype bool)")
+    if mask.shape != shape:
+        raise InvalidValueError(f"interaction mask must have shape {shape}, got {mask.shape}")
+    return mask
+
+
+def select_by_mask(
+    mask: np.ndarray,
+    instances: np.ndarray,
+    action: str,
+    object_types: list[str],
+    distances: np.ndarray,
+    held: int | None,
+    max_distance: float,
+) -> tuple[int | None, str]:
+    """The instance index the mask means for ``action``, or None with the reason.
+
+    ``instances`` is the frame's instance segmentation (−1 where no instance), ``distances`` the
+    distance from the camera to each instance.
+    """
+    hit = instances[mask]
+    hit = hit[hit >= 0]
+    if hit.size == 0:
+        return None, "Bad interact mask: it covers no object"
+    ids, inter = np.unique(hit, return_counts=True)
+    area = np.bincount(instances[instances >= 0].ravel(), minlength=len(object_types))
+    iou = inter / (mask.sum() + area[ids] - inter)
+    reason = f"Bad interact mask: no object under it can be the target of {action}"
+    for k in np.argsort(-iou, kind="stable"):
+        idx = int(ids[k])
+        if idx == held or not applies(action, get_class(object_types[idx])):
+            continue
+        if distances[idx] > max_distance:
+            reason = f"{object_types[idx]} is too far away ({distances[idx]:.2f} m > {max_distance} m)"
+            continue
+        return idx, ""
+    return None, reason

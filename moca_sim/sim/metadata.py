@@ -1,0 +1,142 @@
+"""AI2-THOR-style metadata of the simulator's current state, and the geometric queries behind it."""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from moca_sim.catalog import get_class
+
+if TYPE_CHECKING:
+    from moca_sim.sim.simulator import Simulator
+
+#: How far below a surface an object's bottom may be, and above it, to count as resting on it.
+REST_BELOW, REST_ABOVE = 0.03, 0.06
+
+
+def instance_boxes(sim: Simulator) -> tuple[np.ndarray, np.ndarray]:
+    """World-axis bounding boxes (low, high corners) of every instance's colliding and visible geoms."""
+    model, data, built = sim.built.model, sim.data, sim.built
+    geoms = np.flatnonzero(built.geom_instance >= 0)
+    rot = data.geom_xmat[geoms].reshape(-1, 3, 3)
+    center = data.geom_xpos[geoms] + np.einsum("gij,gj->gi", rot, model.geom_aabb[geoms, :3])
+    half = np.einsum("gij,gj->gi", np.abs(rot), model.geom_aabb[geoms, 3:])
+    n = len(built.object_ids)
+    lo = np.full((n, 3), np.inf)
+    hi = np.full((n, 3), -np.inf)
+    owner = built.geom_instance[geoms]
+    np.minimum.at(lo, owner, center - half)
+    np.maximum.at(hi, owner, center + half)
+    return lo, hi
+
+
+def surface_frame(sim: Simulator, info) -> tuple[np.ndarray, np.ndarray]:
+    """World centre of a surface and the rotation of the body it belongs to."""
+    xmat = sim.data.xmat[info.body_id].reshape(3, 3)
+    return sim.data.xpos[info.body_id] + xmat @ np.asarray(info.surface.center), xmat
+
+
+def resting_on(sim: Simulator, object_id: str) -> str | None:
+    """The receptacle whose surface a free object rests on (the highest one under it), if any."""
+    adr = sim.built.free_qpos[object_id]
+    pos = sim.data.qpos[adr:adr + 3]
+    best, best_z = None, -np.inf
+    for info in sim.built.surfaces:
+        if info.object_id == object_id:
+            continue
+        center, xmat = surface_frame(sim, info)
+        local = xmat.T @ (pos - center)
+        s = info.surface
+        if abs(local[0]) <= s.half[0] + 0.03 and abs(local[1]) <= s.half[1] + 0.03 and -REST_BELOW <= local[2] <= REST_ABOVE:
+            if center[2] > best_z:
+                best, best_z = info.object_id, center[2]
+    return best
+
+
+def parents(sim: Simulator) -> dict[str, str | None]:
+    """Each free object's direct receptacle (None if on the floor, held, or nowhere)."""
+    cache = sim._cache
+    if "parents" not in cache:
+        cache["parents"] = {oid: (None if oid == sim.held else resting_on(sim, oid)) for oid in sim.built.free_qpos}
+    return cache["parents"]
+
+
+def receptacle_chain(sim: Simulator, object_id: str) -> list[str]:
+    """ALFRED's ``parentReceptacles``: the receptacle an object is in or on, then that one's, and so on."""
+    chain, current = [], object_id
+    direct = parents(sim)
+    while True:
+        parent = direct.get(current)  # fixtures and parts have no parent receptacle
+        if parent is None or parent in chain:
+            return chain
+        chain.append(parent)
+        current = parent
+
+
+def contents(sim: Simulator, receptacle: str) -> list[str]:
+    """ALFRED's ``receptacleObjectIds``: the objects directly in or on a receptacle."""
+    return sorted(oid for oid, parent in parents(sim).items() if parent == receptacle)
+
+
+def inside(sim: Simulator, receptacle: str) -> list[str]:
+    """Every object in or on a receptacle, directly or through a movable receptacle (a mug in a box)."""
+    return sorted(oid for oid in sim.built.free_qpos if receptacle in receptacle_chain(sim, oid))
+
+
+def visible_instances(sim: Simulator) -> np.ndarray:
+    """Boolean per instance: at least ``min_visible_pixels`` in the frame and within the visibility distance."""
+    seg = sim.instance_segmentation()
+    counts = np.bincount(seg[seg >= 0].ravel(), minlength=len(sim.built.object_ids))
+    return (counts >= sim.config.min_visible_pixels) & (sim.distances() <= sim.config.visibility_distance)
+
+
+def _yaw_deg(xmat: np.ndarray) -> float:
+    return math.degrees(math.atan2(xmat[1, 0], xmat[0, 0])) % 360
+
+
+def scene_metadata(sim: Simulator) -> dict:
+    """The full metadata dictionary (agent, held object, objects)."""
+    built, data = sim.built, sim.data
+    visible = visible_instances(sim)
+    dist = sim.distances()
+    objects = []
+    for k, (oid, name) in enumerate(zip(built.object_ids, built.object_types)):
+        cls = get_class(name)
+        body = built.root_body[oid]
+        st = sim.states[oid]
+        entry = {
+            "objectId": oid,
+            "objectType": name,
+            "position": dict(zip("xyz", map(float, data.xpos[body]))),
+            "rotation": {"yaw": round(_yaw_deg(data.xmat[body].reshape(3, 3)), 3)},
+            "distance": float(dist[k]),
+            "visible": bool(visible[k]),
+            "pickupable": cls.pickupable,
+            "receptacle": cls.receptacle,
+            "openable": cls.openable,
+            "toggleable": cls.toggleable,
+            "sliceable": cls.sliceable,
+            "isOpen": st.isOpen,
+            "isToggled": st.isToggled,
+            "isSliced": st.isSliced,
+            "isCooked": st.isCooked,
+            "isDirty": st.isDirty,
+            "temperature": st.temperature,
+            "isPickedUp": st.isPickedUp,
+            "parentReceptacles": receptacle_chain(sim, oid) if oid in built.free_qpos else [],
+            "receptacleObjectIds": contents(sim, oid) if cls.receptacle else [],
+        }
+        objects.append(entry)
+    x, y = sim.pose.position
+    return {
+        "sceneName": sim.spec.scene_id,
+        "agent": {"position": {"x": x, "y": y, "z": sim.config.eye_height}, "rotation": sim.pose.rotation,
+                  "cameraHorizon": sim.pose.horizon, "cell": list(sim.pose.cell)},
+        "heldObject": sim.held,
+        "objects": objects,
+        "heatedObjects": sorted(sim.states.heated),
+        "cooledObjects": sorted(sim.states.cooled),
+        "cleanedObjects": sorted(sim.states.cleaned),
+    }

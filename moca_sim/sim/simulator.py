@@ -1,0 +1,273 @@
+"""The Simulator: an egocentric agent in a built scene, driven by ALFRED's discrete actions.
+
+``step`` takes an action name and, for interactions, a boolean mask (ALFRED's rule) or an
+objectId (for experts and scripted tests), and returns an :class:`Event` with the RGB frame,
+``last_action_success`` and ``error_message``. Depth, instance segmentation and metadata of the
+current state are computed only when asked for (``depth()``, ``instance_segmentation()``,
+``metadata()``), so plain navigation costs one render.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from moca_sim.catalog import get_class
+from moca_sim.catalog.classes import alfred_tables
+from moca_sim.errors import InvalidValueError, MocaSimError
+from moca_sim.scene import build_nav_grid
+from moca_sim.scene.builder import BuiltScene, build_scene
+from moca_sim.scene.settle import settle
+from moca_sim.scene.spec import SceneSpec
+from moca_sim.sim import effects
+from moca_sim.sim.actions import INTERACTION, STOP, canonical_action
+from moca_sim.sim.agent import AGENT_RADIUS, EYE_HEIGHT, HORIZON_MAX, HORIZON_MIN, HORIZON_STEP, ROTATE, AgentPose
+from moca_sim.sim.interaction import applies, check_mask, select_by_mask
+from moca_sim.sim.render import SceneRenderer
+from moca_sim.sim.states import StateTable
+
+_SETTINGS = alfred_tables()["simulator_settings"]
+AGENT_BODY = "agent"
+
+
+class EpisodeFinishedError(MocaSimError, RuntimeError):
+    """``step`` after ``Stop``: the episode is over until ``reset``."""
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """Simulator settings (ALFRED's defaults)."""
+
+    width: int = 300
+    height: int = 300
+    shadows: bool = False
+    visibility_distance: float = float(_SETTINGS["visibility_distance_m"])
+    min_visible_pixels: int = int(_SETTINGS["min_visible_pixels"])
+    eye_height: float = EYE_HEIGHT
+
+
+@dataclass(frozen=True)
+class Event:
+    """What one step returns."""
+
+    rgb: np.ndarray
+    last_action: str
+    last_action_success: bool
+    error_message: str
+    pose: AgentPose
+    target: str | None = None
+    info: dict = field(default_factory=dict)
+
+
+class Simulator:
+    """One scene, one agent, one renderer. Close it (or use ``with``) to release its GL context."""
+
+    def __init__(self, config: SimConfig | None = None):
+        self.config = config or SimConfig()
+        self.built: BuiltScene | None = None
+        self.renderer: SceneRenderer | None = None
+
+    # --- lifecycle -------------------------------------------------------------------------
+    def __enter__(self) -> Simulator:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Release the renderer."""
+        if self.renderer is not None:
+            self.renderer.close()
+            self.renderer = None
+
+    def reset(self, spec: SceneSpec, pose: AgentPose | None = None, seed: int = 0) -> Event:
+        """Build ``spec``, settle it and stand the agent at ``pose`` (or a seeded grid cell)."""
+        self.close()
+        self.spec = spec
+        self.built = build_scene(spec, extend=_add_agent_body)
+        model = self.built.model
+        self.data = mujoco.MjData(model)
+        mujoco.mj_forward(model, self.data)
+        settle(model, self.data)
+        self.renderer = SceneRenderer(self.built, self.config.width, self.config.height, self.config.shadows)
+        self.grid = build_nav_grid(spec)
+        if not self.grid.cells:
+            raise InvalidValueError(f"scene {spec.scene_id} has no standable floor")
+        if pose is None:
+            cell = self.grid.cells[int(np.random.default_rng(seed).integers(len(self.grid.cells)))]
+            pose = AgentPose(cell, int(np.random.default_rng([seed, 1]).choice([0, 90, 180, 270])))
+        elif pose.cell not in self.grid:
+            raise InvalidValueError(f"agent cell {pose.cell} is not on the navigation grid of {spec.scene_id}")
+        self.pose = pose
+        self.states = StateTable(self.built)
+        self.held: str | None = None
+        self._collide_masks: dict = {}
+        self.finished = False
+        self.steps = 0
+        self._agent_geom = model.geom(f"{AGENT_BODY}/body").id
+        self._agent_mocap = model.body(AGENT_BODY).mocapid[0]
+        self._place_agent()
+        self._cache: dict = {}
+        return self._event("Reset", True, "")
+
+    def teleport(self, pose: AgentPose) -> Event:
+        """Stand the agent at a grid pose (for experts and scripted tests; not an agent action)."""
+        if pose.cell not in self.grid:
+            raise InvalidValueError(f"agent cell {pose.cell} is not on the navigation grid of {self.spec.scene_id}")
+        if not HORIZON_MIN <= pose.horizon <= HORIZON_MAX or pose.rotation not in (0, 90, 180, 270):
+            raise InvalidValueError(f"pose {pose} needs a rotation in 0/90/180/270 and a horizon in {HORIZON_MIN}..{HORIZON_MAX}")
+        self.pose = pose
+        self._cache = {}
+        self._place_agent()
+        return self._event("Teleport", True, "")
+
+    # --- observation -------------------------------------------------------------------------
+    def rgb(self) -> np.ndarray:
+        """The egocentric colour frame of the current state (H×W×3 uint8)."""
+        if "rgb" not in self._cache:
+            self._cache["rgb"] = self.renderer.rgb(self.data, self.pose.view(self.config.eye_height))
+        return self._cache["rgb"]
+
+    def depth(self) -> np.ndarray:
+        """The egocentric depth frame in metres (H×W float32)."""
+        if "depth" not in self._cache:
+            self._cache["depth"] = self.renderer.depth(self.data, self.pose.view(self.config.eye_height))
+        return self._cache["depth"]
+
+    def instance_segmentation(self) -> np.ndarray:
+        """H×W int32 instance indices into ``built.object_ids`` (−1: walls, floor, nothing)."""
+        if "instances" not in self._cache:
+            self._cache["instances"] = self.renderer.instances(self.data, self.pose.view(self.config.eye_height))
+        return self._cache["instances"]
+
+    def class_map(self) -> tuple[np.ndarray, list[str]]:
+        """H×W int32 class indices into the returned class list (−1 where no instance)."""
+        seg = self.instance_segmentation()
+        classes = sorted(set(self.built.object_types))
+        lookup = np.array([classes.index(t) for t in self.built.object_types] + [-1], dtype=np.int32)
+        return lookup[seg], classes
+
+    def metadata(self) -> dict:
+        """AI2-THOR-style metadata: the agent, the held object and every object's state."""
+        from moca_sim.sim.metadata import scene_metadata
+
+        if "metadata" not in self._cache:
+            self._cache["metadata"] = scene_metadata(self)
+        return self._cache["metadata"]
+
+    # --- acting ----------------------------------------------------------------------------
+    def step(self, action: str, mask: np.ndarray | None = None, object_id: str | None = None) -> Event:
+        """Apply one action; interactions need a ``mask`` or an ``object_id``."""
+        if self.built is None:
+            raise MocaSimError("call reset(spec) before step()")
+        if self.finished:
+            raise EpisodeFinishedError("the episode has ended with Stop; call reset() to start another")
+        action = canonical_action(action)
+        if mask is not None:
+            check_mask(mask, (self.config.height, self.config.width))
+        self.steps += 1
+        self._cache = {}
+        if action == STOP:
+            self.finished = True
+            return self._event(action, True, "")
+        if action in INTERACTION:
+            return self._interact(action, mask, object_id)
+        ok, err = self._navigate(action)
+        return self._event(action, ok, err)
+
+    def _navigate(self, action: str) -> tuple[bool, str]:
+        pose = self.pose
+        if action == "MoveAhead":
+            target = AgentPose(pose.ahead(), pose.rotation, pose.horizon)
+            if target.cell not in self.grid:
+                return False, "MoveAhead blocked: no floor to stand on there"
+            blocker = self._blocked_at(target)
+            if blocker:
+                return False, f"MoveAhead blocked by {blocker}"
+            self.pose = target
+        elif action in ("RotateLeft", "RotateRight"):
+            self.pose = pose.turned(-ROTATE if action == "RotateLeft" else ROTATE)
+        else:
+            horizon = pose.horizon + (HORIZON_STEP if action == "LookDown" else -HORIZON_STEP)
+            if not HORIZON_MIN <= horizon <= HORIZON_MAX:
+                return False, f"{action}: the horizon must stay within {HORIZON_MIN}..{HORIZON_MAX} degrees"
+            self.pose = pose.tilted(horizon - pose.horizon)
+        self._place_agent()
+        return True, ""
+
+    def _blocked_at(self, pose: AgentPose) -> str:
+        """What the agent's body would touch at ``pose`` (an open door, say), or ''."""
+        model, data = self.built.model, self.data
+        saved = data.mocap_pos[self._agent_mocap].copy()
+        data.mocap_pos[self._agent_mocap, :2] = pose.position
+        model.geom_contype[self._agent_geom] = model.geom_conaffinity[self._agent_geom] = 1
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_collision(model, data)
+        hit = ""
+        for c in data.contact[: data.ncon]:
+            if self._agent_geom in (c.geom1, c.geom2) and c.dist < 0:
+                other = c.geom2 if c.geom1 == self._agent_geom else c.geom1
+                k = self.built.geom_instance[other]
+                if k >= 0 and self.built.object_ids[k] != self.held:
+                    hit = self.built.object_ids[k]
+                    break
+        model.geom_contype[self._agent_geom] = model.geom_conaffinity[self._agent_geom] = 0
+        data.mocap_pos[self._agent_mocap] = saved
+        mujoco.mj_forward(model, data)
+        return hit
+
+    def _place_agent(self) -> None:
+        x, y = self.pose.position
+        self.data.mocap_pos[self._agent_mocap] = (x, y, 0.0)
+        if self.held is not None:
+            effects.carry(self, self.held)
+        mujoco.mj_forward(self.built.model, self.data)
+
+    def _interact(self, action: str, mask: np.ndarray | None, object_id: str | None) -> Event:
+        if (mask is None) == (object_id is None):
+            raise InvalidValueError(f"{action} needs exactly one of mask= or object_id=")
+        if mask is not None:
+            idx, err = select_by_mask(mask, self.instance_segmentation(), action, self.built.object_types,
+                                      self.distances(), self._held_index(), self.config.visibility_distance)
+            if idx is None:
+                return self._event(action, False, err)
+            object_id = self.built.object_ids[idx]
+        elif object_id not in self.states.states:
+            return self._event(action, False, f"no object {object_id!r} in this scene")
+        else:
+            cls = get_class(self.built.object_types[self.built.instance_index(object_id)])
+            if not applies(action, cls):
+                return self._event(action, False, f"{action} cannot apply to a {cls.name}", object_id)
+            dist = self.distances()[self.built.instance_index(object_id)]
+            if dist > self.config.visibility_distance:
+                return self._event(action, False, f"{object_id} is too far away ({dist:.2f} m)", object_id)
+        ok, err = effects.apply(self, action, object_id)
+        self._cache = {}
+        return self._event(action, ok, err, object_id)
+
+    # --- helpers ---------------------------------------------------------------------------
+    def _held_index(self) -> int | None:
+        return None if self.held is None else self.built.instance_index(self.held)
+
+    def distances(self) -> np.ndarray:
+        """Distance from the camera to the nearest point of each instance's bounding box (metres)."""
+        if "distances" not in self._cache:
+            from moca_sim.sim.metadata import instance_boxes
+
+            lo, hi = instance_boxes(self)
+            eye = self.pose.eye(self.config.eye_height)
+            nearest = np.clip(eye, lo, hi)
+            self._cache["distances"] = np.linalg.norm(nearest - eye, axis=1)
+        return self._cache["distances"]
+
+    def _event(self, action: str, ok: bool, err: str, target: str | None = None) -> Event:
+        return Event(self.rgb(), action, ok, err, self.pose, target)
+
+
+def _add_agent_body(mj: mujoco.MjSpec) -> None:
+    """The agent's body: a mocap cylinder that collides only while a move is being checked."""
+    body = mj.worldbody.add_body(name=AGENT_BODY, mocap=True, pos=[0.0, 0.0, 0.0])
+    body.add_geom(name=f"{AGENT_BODY}/body", type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[AGENT_RADIUS, 0.8, 0.0],
+                  pos=[0.0, 0.0, 0.9], contype=0, conaffinity=0, group=4, rgba=[0, 0, 0, 0])

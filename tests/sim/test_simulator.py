@@ -1,0 +1,203 @@
+"""The simulator: navigation, interaction by object id and by mask, state rules, errors."""
+
+import numpy as np
+import pytest
+
+from moca_sim.errors import InvalidValueError, UnknownNameError
+from moca_sim.scene import generate_scene
+from moca_sim.sim.agent import AgentPose
+from moca_sim.sim.simulator import EpisodeFinishedError, SimConfig, Simulator
+
+
+@pytest.fixture(scope="module")
+def kitchen():
+    return generate_scene("Kitchen", 0)
+
+
+@pytest.fixture
+def sim(kitchen):
+    with Simulator(SimConfig(width=160, height=160)) as s:
+        s.reset(kitchen, seed=3)
+        yield s
+
+
+def face(sim: Simulator, object_id: str) -> None:
+    """Stand the agent on the grid cell nearest an instance, turned towards it."""
+    inst = sim.spec.instance(object_id)
+    pts = sim.grid.points
+    k = int(np.argmin(np.linalg.norm(pts - np.asarray(inst.pos[:2]), axis=1)))
+    dx, dy = inst.pos[0] - pts[k][0], inst.pos[1] - pts[k][1]
+    rotation = int(round(np.degrees(np.arctan2(dx, dy)) / 90) * 90) % 360
+    sim.teleport(AgentPose(sim.grid.cells[k], rotation, 30))
+
+
+def first(spec, object_type: str) -> str:
+    return next(i.object_id for i in spec.instances if i.object_type == object_type)
+
+
+def loose(spec, types: tuple[str, ...]) -> str:
+    """An object of one of ``types`` that lies in the open (not shut in a fridge, cabinet or drawer)."""
+    from moca_sim.catalog import get_class
+
+    return next(o.object_id for o in spec.objects if o.object_type in types and not get_class(spec.instance(o.parent).object_type).openable)
+
+
+def test_navigation_moves_on_the_grid_and_keeps_limits(sim):
+    start = sim.pose
+    for _ in range(4):
+        ev = sim.step("RotateRight")
+    assert ev.pose.rotation == start.rotation
+    for _ in range(4):  # from 30 down to 30 up
+        assert sim.step("LookUp").last_action_success
+    ev = sim.step("LookUp")
+    assert ev.pose.horizon == -30 and not ev.last_action_success and "horizon" in ev.error_message
+    moved = False
+    for _ in range(8):
+        ev = sim.step("MoveAhead_25")
+        assert ev.pose.cell in sim.grid
+        moved |= ev.last_action_success
+        if not ev.last_action_success:
+            assert ev.error_message.startswith("MoveAhead blocked")
+            break
+    assert moved or not ev.last_action_success
+
+
+def test_frames_are_deterministic(kitchen):
+    frames = []
+    for _ in range(2):
+        with Simulator(SimConfig(width=96, height=96)) as s:
+            s.reset(kitchen, seed=5)
+            for a in ("RotateLeft", "MoveAhead", "LookDown"):
+                ev = s.step(a)
+            frames.append((ev.rgb, s.depth(), s.instance_segmentation()))
+    for a, b in zip(*frames):
+        assert np.array_equal(a, b)
+
+
+def test_observations_have_the_documented_types(sim):
+    assert sim.rgb().shape == (160, 160, 3) and sim.rgb().dtype == np.uint8
+    assert sim.depth().dtype == np.float32 and sim.depth().shape == (160, 160)
+    seg = sim.instance_segmentation()
+    assert seg.dtype == np.int32 and seg.min() >= -1
+    classes, names = sim.class_map()
+    assert classes.shape == seg.shape and set(np.unique(classes)) <= set(range(-1, len(names)))
+
+
+def test_fridge_open_put_close_cools(sim, kitchen):
+    fridge = first(kitchen, "Fridge")
+    obj = next(o.object_id for o in kitchen.objects if kitchen.instance(o.parent).object_type == "CounterTop")
+    face(sim, obj)
+    assert sim.step("PickupObject", object_id=obj).last_action_success
+    assert sim.metadata()["heldObject"] == obj and sim.states[obj].isPickedUp
+    again = sim.step("PickupObject", object_id=obj)
+    assert not again.last_action_success
+    face(sim, fridge)
+    closed = sim.step("PutObject", object_id=fridge)
+    assert not closed.last_action_success and "closed" in closed.error_message
+    assert sim.step("OpenObject", object_id=fridge).last_action_success
+    assert sim.states[fridge].isOpen
+    assert sim.step("PutObject", object_id=fridge).last_action_success
+    assert sim.held is None
+    assert fridge in sim.metadata()["objects"][sim.built.instance_index(obj)]["parentReceptacles"]
+    assert sim.step("CloseObject", object_id=fridge).last_action_success
+    assert obj in sim.states.cooled and sim.states[obj].temperature == "Cold"
+
+
+def test_held_object_follows_the_agent(sim, kitchen):
+    obj = next(o.object_id for o in kitchen.objects if kitchen.instance(o.parent).object_type == "CounterTop")
+    face(sim, obj)
+    sim.step("PickupObject", object_id=obj)
+    adr = sim.built.free_qpos[obj]
+    before = sim.data.qpos[adr:adr + 2].copy()
+    sim.step("RotateLeft")
+    sim.step("RotateLeft")
+    after = sim.data.qpos[adr:adr + 2].copy()
+    x, y = sim.pose.position
+    assert np.linalg.norm(after - before) > 0.5  # swung round to the other side
+    assert np.linalg.norm(after - (x, y)) < 0.6
+    seg = sim.instance_segmentation()
+    assert (seg == sim.built.instance_index(obj)).sum() > 0  # in view
+
+
+def test_put_fails_for_a_receptacle_that_does_not_accept(sim, kitchen):
+    obj = loose(kitchen, ("Apple", "Tomato", "Potato", "Egg", "Bread", "Lettuce"))
+    face(sim, obj)
+    assert sim.step("PickupObject", object_id=obj).last_action_success
+    burner = first(kitchen, "StoveBurner")
+    face(sim, burner)
+    ev = sim.step("PutObject", object_id=burner)
+    assert not ev.last_action_success and "does not accept" in ev.error_message
+
+
+def test_open_by_mask_picks_the_highest_iou(sim, kitchen):
+    drawer = first(kitchen, "Drawer")
+    face(sim, drawer)
+    sim.step("LookDown")
+    seg = sim.instance_segmentation()
+    k = sim.built.instance_index(drawer)
+    assert (seg == k).sum() > 10
+    ev = sim.step("OpenObject", mask=(seg == k))
+    assert ev.last_action_success and ev.target == drawer
+    empty = sim.step("CloseObject", mask=np.zeros((160, 160), bool))
+    assert not empty.last_action_success and "covers no object" in empty.error_message
+
+
+def test_things_in_a_drawer_ride_along(kitchen):
+    for spec in (kitchen, generate_scene("Kitchen", 1), generate_scene("Bedroom", 0)):
+        inside = [o for o in spec.objects if spec.instance(o.parent).object_type == "Drawer"]
+        if inside:
+            break
+    obj = inside[0]
+    with Simulator(SimConfig(width=64, height=64)) as s:
+        s.reset(spec)
+        face(s, obj.parent)
+        adr = s.built.free_qpos[obj.object_id]
+        before = s.data.qpos[adr:adr + 3].copy()
+        assert s.step("OpenObject", object_id=obj.parent).last_action_success
+        after = s.data.qpos[adr:adr + 3].copy()
+    fx, fy = -np.sin(np.radians(spec.instance(obj.parent).yaw)), np.cos(np.radians(spec.instance(obj.parent).yaw))
+    assert np.dot(after[:2] - before[:2], [fx, fy]) > 0.1  # it slid out with the drawer
+
+
+def test_faucet_cleans_what_lies_in_the_basin(kitchen):
+    with Simulator(SimConfig(width=64, height=64)) as s:
+        s.reset(kitchen)
+        basin, faucet = first(kitchen, "SinkBasin"), first(kitchen, "Faucet")
+        dish = loose(kitchen, ("Plate", "Mug", "Cup", "Bowl", "Pan", "Pot"))
+        face(s, dish)
+        assert s.step("PickupObject", object_id=dish).last_action_success
+        s.states[dish].isDirty = True
+        face(s, basin)
+        assert s.step("PutObject", object_id=basin).last_action_success
+        assert s.step("ToggleObjectOn", object_id=faucet).last_action_success
+        assert dish in s.states.cleaned and not s.states[dish].isDirty
+
+
+def test_microwave_heats_what_is_inside(kitchen):
+    with Simulator(SimConfig(width=64, height=64)) as s:
+        s.reset(kitchen)
+        micro = first(kitchen, "Microwave")
+        food = loose(kitchen, ("Apple", "Potato", "Tomato", "Egg", "Bread"))
+        face(s, food)
+        assert s.step("PickupObject", object_id=food).last_action_success
+        face(s, micro)
+        assert s.step("OpenObject", object_id=micro).last_action_success
+        assert not s.step("ToggleObjectOn", object_id=micro).last_action_success  # not while open
+        assert s.step("PutObject", object_id=micro).last_action_success
+        assert s.step("CloseObject", object_id=micro).last_action_success
+        assert s.step("ToggleObjectOn", object_id=micro).last_action_success
+        assert food in s.states.heated and s.states[food].isCooked and s.states[food].temperature == "Hot"
+
+
+def test_bad_input_errors(sim):
+    with pytest.raises(UnknownNameError, match="MoveAhead"):
+        sim.step("Fly")
+    with pytest.raises(InvalidValueError, match=r"\(160, 160\)"):
+        sim.step("OpenObject", mask=np.zeros((10, 10), bool))
+    with pytest.raises(InvalidValueError, match="bool"):
+        sim.step("OpenObject", mask=np.zeros((160, 160), np.uint8))
+    ev = sim.step("OpenObject", object_id="Nothing|+0|+0|+0")
+    assert not ev.last_action_success and "no object" in ev.error_message
+    sim.step("Stop")
+    with pytest.raises(EpisodeFinishedError):
+        sim.step("MoveAhead")
