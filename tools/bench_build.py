@@ -1,8 +1,8 @@
 """Model-building benchmark: MuJoCo's native MjSpec (what moca_sim uses) against dm-control's PyMJCF.
 
-Both build the same generated rooms (bodies, joints and every primitive geom of every instance;
-mesh parts are left out of both, since PyMJCF would need them as files) and compile them to an
-``MjModel``. Prints the median time of each and the ratio PyMJCF / MjSpec.
+Both build the same generated rooms (bodies, joints and every geom of every instance; a mesh part
+is stood in for by a box of its extent in both, since PyMJCF would need meshes as files) and
+compile them to an ``MjModel``. Prints the median time of each and the ratio PyMJCF / MjSpec.
 
     python tools/bench_build.py --seeds 5
 """
@@ -16,9 +16,9 @@ import time
 
 import mujoco
 import numpy as np
-from dm_control import mjcf
 
-from moca_sim.catalog import ROOM_TYPES, get_class
+from moca_sim.catalog import ROOM_TYPES, get_class  # first: moca_sim chooses MUJOCO_GL before dm_control loads
+from moca_sim.catalog.parts import Part
 from moca_sim.catalog.shapes.registry import make_shape
 from moca_sim.scene import generate_scene
 from moca_sim.scene.spec import SceneSpec
@@ -28,10 +28,18 @@ def _quat(yaw_deg: float) -> list[float]:
     return [math.cos(math.radians(yaw_deg) / 2), 0.0, 0.0, math.sin(math.radians(yaw_deg) / 2)]
 
 
+def _boxed(part: Part) -> Part:
+    """A primitive part as it is; a mesh part as the box it fills (unit meshes span z in [0, 1])."""
+    if part.kind != "mesh":
+        return part
+    w, d, h = part.size
+    return Part("box", (w / 2, d / 2, h / 2), (part.pos[0], part.pos[1], part.pos[2] + h / 2), part.euler)
+
+
 def _parts(spec: SceneSpec):
     for inst in spec.instances:
         shape = make_shape(inst.object_type, inst.size, inst.shape_seed)
-        yield inst, [p for p in shape.parts if p.kind != "mesh"], [(l, [p for p in l.parts if p.kind != "mesh"]) for l in shape.links]
+        yield inst, [_boxed(p) for p in shape.parts], [(link, [_boxed(p) for p in link.parts]) for link in shape.links]
 
 
 def build_mjspec(spec: SceneSpec) -> mujoco.MjModel:
@@ -53,6 +61,8 @@ def build_mjspec(spec: SceneSpec) -> mujoco.MjModel:
 
 
 def build_pymjcf(spec: SceneSpec) -> mujoco.MjModel:
+    from dm_control import mjcf
+
     root = mjcf.RootElement()
     root.compiler.angle = "degree"
     for inst, parts, links in _parts(spec):
@@ -84,7 +94,7 @@ def main() -> None:
                 times[name].append(time.perf_counter() - t)
             ngeom.append(model.ngeom)
     a, b = statistics.median(times["MjSpec"]), statistics.median(times["PyMJCF"])
-    print(f"{len(ngeom)} rooms, median {np.median(ngeom):.0f} primitive geoms")
+    print(f"{len(ngeom)} rooms, median {np.median(ngeom):.0f} geoms")
     print(f"MjSpec  median build+compile: {a * 1e3:7.1f} ms")
     print(f"PyMJCF  median build+compile: {b * 1e3:7.1f} ms")
     print(f"ratio PyMJCF / MjSpec: {b / a:.1f}x")

@@ -164,8 +164,9 @@ class RoomBuilder:
         """Add a fixture at a spot found on the floor plan, recording what it takes."""
         if spot is None:
             return None
-        self.plan.take(spot, size[2])
         inst = self.add(object_type, spot.pos, spot.yaw, size, state=state)
+        mounts = self.shape(inst).mounts  # a shower screen on a bathtub's rim stands higher than the tub
+        self.plan.take(spot, max([size[2]] + [m.center[2] + m.size[2] for m in mounts]))
         self.spots[inst.object_id] = spot
         return inst
 
@@ -272,7 +273,8 @@ class RoomBuilder:
         size = self.size_of(object_type)
         seed = int(self.rng.integers(2**31))
         shape = make_shape(object_type, size, seed)
-        hosts = [p for p in self.surfaces if object_type in get_class(p.host.object_type).accepts]
+        hangs = shape.rest_offset > 0.0  # towels start on their holders' bars, nowhere else
+        hosts = [p for p in self.surfaces if object_type in get_class(p.host.object_type).accepts and (p.surface.bar or not hangs)]
         if not hosts:
             return False
         for i in self.rng.permutation(len(hosts)):
