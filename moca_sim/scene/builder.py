@@ -36,6 +36,7 @@ _GEOM_TYPES = {
 #: Geom groups: 0 things, 1 the ceiling (hidden in top-down views), 3 collision-only hulls.
 GROUP_VISIBLE, GROUP_CEILING, GROUP_COLLISION = 0, 1, 3
 OBJECT_DENSITY = 500.0  # kg/m³, for free objects (hollow things weigh less than water)
+MAX_FRAME = 1280  # the largest frame side offscreen rendering supports, pixels
 
 
 @dataclass(frozen=True)
@@ -99,8 +100,8 @@ def build_scene(spec: SceneSpec, extend: Callable[[mujoco.MjSpec], None] | None 
     mj.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
     mj.option.noslip_iterations = 0
     mj.visual.global_.fovy = 90.0
-    mj.visual.global_.offwidth = 1280
-    mj.visual.global_.offheight = 1280
+    mj.visual.global_.offwidth = MAX_FRAME
+    mj.visual.global_.offheight = MAX_FRAME
     mj.visual.headlight.ambient = [0.35, 0.35, 0.35]
     mj.visual.headlight.diffuse = [0.25, 0.25, 0.25]
     mj.visual.headlight.specular = [0.0, 0.0, 0.0]

@@ -18,27 +18,32 @@ class SettleReport:
     at_rest: bool
 
 
-def free_speeds(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
-    """Linear speed of every free joint's body, and angular speed × 0.1 m, whichever is larger."""
+def free_positions(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+    """(N, 3) positions of every free joint's body."""
     free = np.flatnonzero(model.jnt_type == mujoco.mjtJoint.mjJNT_FREE)
-    if free.size == 0:
-        return np.zeros(0)
-    adr = model.jnt_dofadr[free][:, None] + np.arange(6)
-    v = data.qvel[adr]
-    return np.maximum(np.linalg.norm(v[:, :3], axis=1), 0.1 * np.linalg.norm(v[:, 3:], axis=1))
+    adr = model.jnt_qposadr[free][:, None] + np.arange(3)
+    return data.qpos[adr].reshape(-1, 3)
 
 
 def settle(model: mujoco.MjModel, data: mujoco.MjData, max_time: float = 3.0, tol: float = 0.005,
-           min_time: float = 0.2, chunk: int = 25) -> SettleReport:
-    """Step until all free bodies move slower than ``tol`` m/s (after ``min_time``), at most ``max_time``."""
-    steps, limit = 0, int(round(max_time / model.opt.timestep))
+           min_time: float = 0.2, window: float = 0.1) -> SettleReport:
+    """Step until no free body moves faster than ``tol`` m/s on average over ``window`` seconds
+    (after ``min_time``), at most ``max_time``.
+
+    Speed is measured as displacement over the window rather than instantaneous velocity, so
+    that contact chatter of a body that stays put (a towel on its bar) counts as rest.
+    """
+    chunk = max(1, int(round(window / model.opt.timestep)))
+    limit = int(round(max_time / model.opt.timestep))
     least = int(round(min_time / model.opt.timestep))
-    speed = 0.0
+    steps, speed = 0, 0.0
+    before = free_positions(model, data).copy()
     while steps < limit:
         mujoco.mj_step(model, data, nstep=chunk)
         steps += chunk
-        speeds = free_speeds(model, data)
-        speed = float(speeds.max()) if speeds.size else 0.0
+        after = free_positions(model, data).copy()
+        speed = float(np.linalg.norm(after - before, axis=1).max(initial=0.0)) / (chunk * model.opt.timestep)
+        before = after
         if steps >= least and speed < tol:
             break
     data.qvel[:] = 0.0

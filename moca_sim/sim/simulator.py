@@ -85,6 +85,7 @@ class Simulator:
     def reset(self, spec: SceneSpec, pose: AgentPose | None = None, seed: int = 0) -> Event:
         """Build ``spec``, settle it and stand the agent at ``pose`` (or a seeded grid cell)."""
         self.close()
+        self.built = None  # until the new scene stands, there is none to step in
         self.spec = spec
         self.built = build_scene(spec, extend=_add_agent_body)
         model = self.built.model
@@ -127,7 +128,9 @@ class Simulator:
     def rgb(self) -> np.ndarray:
         """The egocentric colour frame of the current state (H×W×3 uint8)."""
         if "rgb" not in self._cache:
-            self._cache["rgb"] = self.renderer.rgb(self.data, self.pose.view(self.config.eye_height))
+            frame = self.renderer.rgb(self.data, self.pose.view(self.config.eye_height))
+            frame.flags.writeable = False  # shared by the event and the cache: copy it to draw on it
+            self._cache["rgb"] = frame
         return self._cache["rgb"]
 
     def depth(self) -> np.ndarray:

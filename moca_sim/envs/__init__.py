@@ -1,0 +1,29 @@
+"""Gymnasium and dm_env adapters of the simulator.
+
+Importing this package has one side effect: it registers the Gymnasium id
+:data:`ENV_ID` (``MocaSim/ALFRED-v0``), whose string entry point is
+:class:`moca_sim.envs.gym_env.AlfredEnv`, with ALFRED's episode limit of 1,000 steps as
+``max_episode_steps`` (so ``gymnasium.make`` wraps it in ``TimeLimit``). Nothing else is
+imported: MuJoCo loads only when an environment is made::
+
+    import gymnasium as gym
+    import moca_sim.envs
+
+    env = gym.make("MocaSim/ALFRED-v0", room_types=("Bathroom",), width=64, height=64)
+
+The dm_env form is :class:`moca_sim.envs.dm_env_adapter.AlfredDmEnv`.
+"""
+
+from __future__ import annotations
+
+import gymnasium
+
+from moca_sim.catalog.classes import alfred_tables
+
+#: The Gymnasium id of the ALFRED-style environment.
+ENV_ID = "MocaSim/ALFRED-v0"
+#: ALFRED's limit on the steps of one episode.
+MAX_EPISODE_STEPS = int(alfred_tables()["simulator_settings"]["max_episode_length"])
+
+if ENV_ID not in gymnasium.registry:  # importlib.reload must not register it twice
+    gymnasium.register(id=ENV_ID, entry_point="moca_sim.envs.gym_env:AlfredEnv", max_episode_steps=MAX_EPISODE_STEPS)

@@ -1,0 +1,98 @@
+"""The dm_env form of the environment: ``AlfredDmEnv``, a ``dm_env.Environment`` over ``AlfredEnv``.
+
+It follows dm-control's conventions: ``reset()`` returns a FIRST ``TimeStep`` (no reward, no
+discount), ``step`` a MID one with discount 1.0 or a LAST one. ``Stop`` ends the episode with
+discount 0.0 (termination); the failure limit and ``max_steps`` cut it short with discount 1.0
+(dm_env's truncation). A ``step`` after LAST, or on a fresh environment, starts a new episode and
+ignores its action. Observations and actions are the Gymnasium environment's dicts:
+``{"rgb": H×W×3 uint8}`` and ``{"action": index into ACTIONS, "mask": H×W bool}``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import dm_env
+import numpy as np
+from dm_env import specs
+
+from moca_sim.catalog.classes import ROOM_TYPES
+from moca_sim.envs import MAX_EPISODE_STEPS
+from moca_sim.envs.gym_env import MAX_FAILURES, AlfredEnv, check_int
+from moca_sim.sim.actions import ACTIONS
+
+
+class AlfredDmEnv(dm_env.Environment):
+    """ALFRED's egocentric agent as a ``dm_env.Environment``.
+
+    ``seed`` seeds the first ``reset``; later episodes continue the same random stream, so a
+    seeded environment replays the same sequence of scenes and starts. ``last_info`` holds the
+    latest Gymnasium ``info`` dict (scene id, pose, error message, ...), which TimeSteps cannot carry.
+    """
+
+    def __init__(
+        self,
+        seed: int | None = None,
+        room_types: tuple[str, ...] = ROOM_TYPES,
+        style_split: str = "seen",
+        width: int = 300,
+        height: int = 300,
+        max_failures: int = MAX_FAILURES,
+        max_steps: int = MAX_EPISODE_STEPS,
+        step_penalty: float = 0.0,
+        failure_penalty: float = 0.0,
+    ):
+        self._pending_seed = None if seed is None else check_int("seed", seed, 0)
+        self.max_steps = check_int("max_steps", max_steps, 1)
+        self._env = AlfredEnv(
+            room_types=room_types,
+            style_split=style_split,
+            width=width,
+            height=height,
+            max_failures=max_failures,
+            step_penalty=step_penalty,
+            failure_penalty=failure_penalty,
+        )
+        self.last_info: dict[str, Any] = {}
+        self._steps = 0
+        self._reset_next_step = True
+
+    def reset(self) -> dm_env.TimeStep:
+        """Start an episode: a FIRST TimeStep with the first observation."""
+        observation, self.last_info = self._env.reset(seed=self._pending_seed)
+        self._pending_seed = None
+        self._steps = 0
+        self._reset_next_step = False
+        return dm_env.restart(observation)
+
+    def step(self, action: Mapping[str, Any]) -> dm_env.TimeStep:
+        """Apply ``{"action": int, "mask": H×W bool}``; after LAST (or before any reset) reset instead."""
+        if self._reset_next_step:
+            return self.reset()
+        observation, reward, terminated, truncated, self.last_info = self._env.step(action)
+        self._steps += 1
+        if terminated:
+            self._reset_next_step = True
+            return dm_env.termination(reward, observation)
+        if truncated or self._steps >= self.max_steps:
+            self._reset_next_step = True
+            return dm_env.truncation(reward, observation)
+        return dm_env.transition(reward, observation)
+
+    def observation_spec(self) -> dict[str, specs.BoundedArray]:
+        """``{"rgb": (H, W, 3) uint8 in 0..255}``."""
+        shape = (self._env.height, self._env.width, 3)
+        return {"rgb": specs.BoundedArray(shape, np.uint8, 0, 255, name="rgb")}
+
+    def action_spec(self) -> dict[str, specs.Array]:
+        """``{"action": one of len(ACTIONS), "mask": (H, W) bool}``."""
+        shape = (self._env.height, self._env.width)
+        return {
+            "action": specs.DiscreteArray(len(ACTIONS), name="action"),
+            "mask": specs.BoundedArray(shape, np.bool_, False, True, name="mask"),
+        }
+
+    def close(self) -> None:
+        """Release the simulator's renderer."""
+        self._env.close()
