@@ -112,9 +112,11 @@ def build_scene(spec: SceneSpec, extend: Callable[[mujoco.MjSpec], None] | None 
     _add_materials(mj, spec.materials)
     _add_shell(mj, spec)
     for light in spec.lights:
-        l = mj.worldbody.add_light(pos=light.pos, dir=light.dir, diffuse=light.diffuse, castshadow=light.castshadow)
-        l.type = mujoco.mjtLightType.mjLIGHT_DIRECTIONAL if light.directional else mujoco.mjtLightType.mjLIGHT_POINT
-        l.attenuation = [1.0, 0.0, 0.0] if light.directional else [1.0, 0.05, 0.02]
+        lamp = mj.worldbody.add_light(pos=light.pos, dir=light.dir, diffuse=light.diffuse, castshadow=light.castshadow)
+        if light.directional:
+            lamp.type = mujoco.mjtLightType.mjLIGHT_DIRECTIONAL
+        else:
+            _make_lamp(lamp, attenuation=(1.0, 0.05, 0.02))
 
     meshes: dict[tuple, tuple[str, list[str]]] = {}
     joint_names: list[tuple[str, str, str, str, tuple[float, float]]] = []
@@ -193,6 +195,18 @@ def _left_turn(w0: Wall, w1: Wall) -> bool:
     return float(d0[0] * d1[1] - d0[1] * d1[0]) > 0.0
 
 
+def _make_lamp(light, attenuation: tuple[float, float, float]) -> None:
+    """A lamp that lights everything below it: a wide spot light pointing down.
+
+    (MuJoCo's classic renderer lights nothing with point lights, so a lamp is a spot light
+    with a cone just short of a hemisphere.)
+    """
+    light.type = mujoco.mjtLightType.mjLIGHT_SPOT
+    light.cutoff = 85.0
+    light.exponent = 1.0
+    light.attenuation = list(attenuation)
+
+
 def _wall_pieces(wall: Wall, convex: tuple[bool, bool] = (True, True)) -> list[tuple[float, float, float, float]]:
     """The solid pieces of a wall, (from, to) along it and (bottom, top), around its openings.
 
@@ -242,10 +256,9 @@ def _add_instance(mj, inst: Instance, meshes: dict, joint_names: list, surfaces:
     for k, part in enumerate(shape.parts):
         _add_part(mj, body, f"{inst.object_id}/{k}", part, inst, meshes, free)
     if inst.object_type in LIGHT_SOURCES:
-        bulb = body.add_light(name=f"{inst.object_id}/bulb", pos=[0.0, 0.0, 0.8 * inst.size[2]], diffuse=[0.9, 0.8, 0.55],
-                              castshadow=False, active=bool(inst.state.get("isToggled", False)))
-        bulb.type = mujoco.mjtLightType.mjLIGHT_POINT
-        bulb.attenuation = [0.3, 0.4, 0.3]
+        bulb = body.add_light(name=f"{inst.object_id}/bulb", pos=[0.0, 0.0, 0.8 * inst.size[2]], dir=[0.0, 0.0, -1.0],
+                              diffuse=[0.9, 0.8, 0.55], castshadow=False, active=bool(inst.state.get("isToggled", False)))
+        _make_lamp(bulb, attenuation=(0.4, 0.3, 0.2))
     surfaces += [(inst.object_id, inst.object_id, s) for s in shape.surfaces]
     for link in shape.links:
         _add_link(mj, body, inst, link, meshes, free, joint_names)

@@ -17,6 +17,7 @@ import numpy as np
 
 from moca_sim.catalog import get_class
 from moca_sim.sim.metadata import inside, receptacle_chain, surface_frame
+from moca_sim.sim.slicing import sliced_spec
 
 if TYPE_CHECKING:
     from moca_sim.sim.simulator import Simulator
@@ -64,13 +65,21 @@ def pickup(sim: Simulator, object_id: str) -> tuple[bool, str]:
         cls = get_class(sim.built.object_types[sim.built.instance_index(parent)])
         if cls.openable and not sim.states[parent].isOpen:
             return False, f"{object_id} is inside {parent}, which is closed"
+    hold(sim, object_id)
+    return True, ""
+
+
+def hold(sim: Simulator, object_id: str) -> None:
+    """Take an object into the hand: it stops colliding and falling and rides in front of the camera.
+
+    What rides in a picked-up receptacle (a pencil in a mug) stays where it was: ALFRED lifts
+    only the object.
+    """
     sim.held = object_id
     sim.states[object_id].isPickedUp = True
     _set_held_physics(sim, object_id, True)
-    # what rides in a picked-up receptacle (a pencil in a mug) stays where it was: ALFRED lifts only the object
     carry(sim, object_id)
     mujoco.mj_forward(sim.built.model, sim.data)
-    return True, ""
 
 
 def put(sim: Simulator, receptacle: str) -> tuple[bool, str]:
@@ -243,7 +252,20 @@ def slice_object(sim: Simulator, object_id: str) -> tuple[bool, str]:
         return False, "SliceObject needs a knife in the hand"
     if sim.states[object_id].isSliced:
         return False, f"{object_id} is already sliced"
-    return False, "slicing is not implemented yet"
+    if object_id == held:
+        return False, "put the object down before slicing it"
+    adr = sim.built.free_qpos[object_id]
+    pos, quat = sim.data.qpos[adr:adr + 3].copy(), sim.data.qpos[adr + 3:adr + 7]
+    yaw = np.degrees(2 * np.arctan2(quat[3], quat[0]))
+    before = sim.states[object_id]
+    spec, pieces = sliced_spec(sim.spec, object_id, pos, float(yaw))
+    sim.replace_spec(spec)
+    for piece in pieces:
+        st = sim.states[piece]
+        st.isSliced, st.isCooked, st.temperature = True, before.isCooked, before.temperature
+        sim.states.refresh_look(piece)
+    _run(sim, PUT_SETTLE)
+    return True, ""
 
 
 def _ramp(sim: Simulator, joints, start: list[float], goal: list[float]) -> None:

@@ -86,13 +86,8 @@ class Simulator:
         """Build ``spec``, settle it and stand the agent at ``pose`` (or a seeded grid cell)."""
         self.close()
         self.built = None  # until the new scene stands, there is none to step in
-        self.spec = spec
-        self.built = build_scene(spec, extend=_add_agent_body)
-        model = self.built.model
-        self.data = mujoco.MjData(model)
-        mujoco.mj_forward(model, self.data)
-        settle(model, self.data)
-        self.renderer = SceneRenderer(self.built, self.config.width, self.config.height, self.config.shadows)
+        self._load(spec)
+        settle(self.built.model, self.data)
         self.grid = build_nav_grid(spec)
         if not self.grid.cells:
             raise InvalidValueError(f"scene {spec.scene_id} has no standable floor")
@@ -104,14 +99,55 @@ class Simulator:
         self.pose = pose
         self.states = StateTable(self.built)
         self.held: str | None = None
-        self._collide_masks: dict = {}
         self.finished = False
         self.steps = 0
+        self._place_agent()
+        return self._event("Reset", True, "")
+
+    def _load(self, spec: SceneSpec) -> None:
+        """Build ``spec`` with the agent's body, a fresh MjData and a renderer for it."""
+        self.spec = spec
+        self.built = build_scene(spec, extend=_add_agent_body)
+        model = self.built.model
+        self.data = mujoco.MjData(model)
+        mujoco.mj_forward(model, self.data)
+        self.renderer = SceneRenderer(self.built, self.config.width, self.config.height, self.config.shadows)
         self._agent_geom = model.geom(f"{AGENT_BODY}/body").id
         self._agent_mocap = model.body(AGENT_BODY).mocapid[0]
-        self._place_agent()
+        self._collide_masks: dict = {}
         self._cache: dict = {}
-        return self._event("Reset", True, "")
+
+    def replace_spec(self, spec: SceneSpec) -> None:
+        """Rebuild the world from a changed SceneSpec (slicing), keeping the state of everything kept.
+
+        Free objects keep their poses, joints their positions and targets, instances their
+        states and ALFRED's records; the hand keeps what it holds.
+        """
+        old, data, states = self.built, self.data, self.states
+        free = {oid: data.qpos[a:a + 7].copy() for oid, a in old.free_qpos.items()}
+        joints = {(j.object_id, j.link): (data.qpos[j.qpos_adr], data.ctrl[j.actuator_id]) for j in old.joints}
+        self.close()
+        self._load(spec)
+        new_data = self.data
+        for oid, a in self.built.free_qpos.items():
+            if oid in free:
+                new_data.qpos[a:a + 7] = free[oid]
+        for j in self.built.joints:
+            if (j.object_id, j.link) in joints:
+                new_data.qpos[j.qpos_adr], new_data.ctrl[j.actuator_id] = joints[(j.object_id, j.link)]
+        self.states = StateTable(self.built)
+        for oid, st in states.states.items():
+            if oid in self.states.states:
+                self.states.states[oid] = st
+                self.states.refresh_look(oid)
+        self.states.heated, self.states.cooled, self.states.cleaned = states.heated, states.cooled, states.cleaned
+        for oid, st in self.states.states.items():
+            bulb = mujoco.mj_name2id(self.built.model, mujoco.mjtObj.mjOBJ_LIGHT, f"{oid}/bulb")
+            if bulb >= 0:
+                self.built.model.light_active[bulb] = st.isToggled
+        if self.held is not None:
+            effects.hold(self, self.held)
+        self._place_agent()
 
     def teleport(self, pose: AgentPose) -> Event:
         """Stand the agent at a grid pose (for experts and scripted tests; not an agent action)."""

@@ -201,3 +201,75 @@ def test_bad_input_errors(sim):
     sim.step("Stop")
     with pytest.raises(EpisodeFinishedError):
         sim.step("MoveAhead")
+
+
+def test_slicing_needs_a_knife_and_makes_slices(kitchen):
+    with Simulator(SimConfig(width=64, height=64)) as s:
+        s.reset(kitchen)
+        food = loose(kitchen, ("Apple", "Bread", "Tomato", "Potato", "Lettuce"))
+        face(s, food)
+        ev = s.step("SliceObject", object_id=food)
+        assert not ev.last_action_success and "knife" in ev.error_message
+        knife = loose(kitchen, ("Knife", "ButterKnife"))
+        face(s, knife)
+        assert s.step("PickupObject", object_id=knife).last_action_success
+        face(s, food)
+        assert s.step("SliceObject", object_id=food).last_action_success
+        ids = s.built.object_ids
+        pieces = [i for i in ids if i.startswith(food + "|")]
+        assert food not in ids and 3 <= len(pieces) <= 8
+        assert all(s.states[p].isSliced for p in pieces)
+        assert s.held == knife  # the knife stays in the hand across the rebuild
+        s.step("RotateLeft")
+        assert s.metadata()["heldObject"] == knife
+
+
+def test_a_lamp_lights_the_room(kitchen):
+    spec = generate_scene("LivingRoom", 0)
+    lamp = first(spec, "DeskLamp")
+    with Simulator(SimConfig(width=96, height=96)) as s:
+        s.reset(spec)
+        face(s, lamp)
+        dark = s.rgb().astype(float).mean()
+        assert s.step("ToggleObjectOn", object_id=lamp).last_action_success
+        assert s.states[lamp].isToggled
+        assert s.rgb().astype(float).mean() > dark + 1.0
+        assert not s.step("ToggleObjectOn", object_id=lamp).last_action_success  # already on
+
+
+def test_dirty_things_look_dirty(kitchen):
+    with Simulator(SimConfig(width=64, height=64)) as s:
+        s.reset(kitchen)
+        dish = loose(kitchen, ("Plate", "Mug", "Cup", "Bowl", "Pan", "Pot"))
+        geoms = s.states._geoms[dish]
+        clean = s.built.model.geom_rgba[geoms].copy(), s.built.model.geom_matid[geoms].copy()
+        s.states[dish].isDirty = True
+        s.states.refresh_look(dish)
+        assert (s.built.model.geom_matid[geoms] == -1).all()
+        s.states.clean(dish)
+        assert np.array_equal(s.built.model.geom_matid[geoms], clean[1])
+
+
+def test_random_soak_raises_nothing_and_loses_nothing():
+    from moca_sim.sim.actions import ACTIONS
+
+    rng = np.random.default_rng(0)
+    for room in ("Kitchen", "Bathroom"):
+        spec = generate_scene(room, 2)
+        with Simulator(SimConfig(width=48, height=48)) as s:
+            s.reset(spec, seed=1)
+            for _ in range(150):
+                action = ACTIONS[int(rng.integers(len(ACTIONS) - 1))]  # all but Stop
+                mask = None
+                if action in ("PickupObject", "PutObject", "OpenObject", "CloseObject", "ToggleObjectOn", "ToggleObjectOff", "SliceObject"):
+                    mask = np.zeros((48, 48), bool)
+                    y, x = rng.integers(0, 40, 2)
+                    mask[y:y + 8, x:x + 8] = True
+                ev = s.step(action, mask=mask)
+                assert isinstance(ev.last_action_success, bool)
+            assert np.isfinite(s.data.qpos).all()
+            xs = [p[0] for p in spec.footprint]
+            ys = [p[1] for p in spec.footprint]
+            for oid, a in s.built.free_qpos.items():
+                x, y, z = s.data.qpos[a:a + 3]
+                assert z > -0.02 and min(xs) - 0.05 < x < max(xs) + 0.05 and min(ys) - 0.05 < y < max(ys) + 0.05, oid
