@@ -56,12 +56,52 @@ def cmd_scene(args: argparse.Namespace) -> int:
     return 0
 
 
+def load_scene(text: str):
+    """A SceneSpec from a scene.json path or a scene id such as ``Kitchen_17_unseen``."""
+    from moca_sim.errors import InvalidValueError
+    from moca_sim.scene import SceneSpec, generate_scene
+
+    path = Path(text)
+    if path.suffix == ".json" or path.exists():
+        return SceneSpec.from_json(path.read_text())
+    parts = text.split("_")
+    if len(parts) != 3 or not parts[1].isdigit():
+        raise InvalidValueError(f"--scene {text!r} is neither a scene.json file nor a scene id like Kitchen_17_unseen")
+    return generate_scene(parts[0], int(parts[1]), parts[2])
+
+
+def cmd_rollout(args: argparse.Namespace) -> int:
+    from moca_sim.sim.rollout import parse_actions, rollout
+    from moca_sim.sim.simulator import SimConfig
+
+    spec = load_scene(args.scene)
+    records = rollout(spec, parse_actions(args.actions), args.out, SimConfig(args.size, args.size, args.shadows), seed=args.seed)
+    failed = sum(not r["success"] for r in records[1:])
+    print(f"{spec.scene_id}: {len(records) - 1} actions, {failed} failed -> {Path(args.out) / 'video.mp4'}")
+    return 0
+
+
+def fridge_demo(out: Path, size: int, shadows: bool) -> list[dict]:
+    """The demo's scripted interaction: in Kitchen_0_seen, put a food item into the fridge, recorded."""
+    from moca_sim.expert.scripted import fridge_task
+    from moca_sim.scene import generate_scene
+    from moca_sim.sim.rollout import rollout
+    from moca_sim.sim.simulator import SimConfig
+
+    spec = generate_scene("Kitchen", 0)
+    pose, actions = fridge_task(spec)
+    return rollout(spec, actions, out, SimConfig(size, size, shadows), pose=pose)
+
+
 def cmd_demo(args: argparse.Namespace) -> int:
     out = Path(args.out)
     for room_type in ROOM_TYPES:
         s = write_scene(room_type, args.seed, args.split, out / room_type, args.size, args.views, args.shadows)
         print(f"{s['scene_id']:>22}: {s['fixtures']:3d} fixtures, {s['objects']:3d} objects, {s['geoms']:4d} geoms, "
               f"generate {s['generate_s']:.2f}s, build+settle {s['build_settle_s']:.2f}s -> {out / room_type}")
+    records = fridge_demo(out / "fridge", args.size, args.shadows)
+    done = [f"{r['action']} {'ok' if r['success'] else 'FAILED'}" for r in records if r["object_id"]]
+    print(f"scripted interaction ({len(records) - 1} actions): {', '.join(done)} -> {out / 'fridge' / 'video.mp4'}")
     print(f"demo written to {out.resolve()}")
     return 0
 
@@ -95,13 +135,28 @@ def parser() -> argparse.ArgumentParser:
     _scene_args(p)
     p.set_defaults(func=cmd_scene)
 
-    p = verbs.add_parser("demo", help="the main job: one scene of each room type with pictures",
-                         description="Generate one scene of each ALFRED room type and write each into --out/<RoomType>/.")
+    p = verbs.add_parser("demo", help="the main job: one scene of each room type, and a scripted interaction video",
+                         description="Generate one scene of each ALFRED room type and write each into --out/<RoomType>/; "
+                         "then, in Kitchen_0_seen, walk to a food item, pick it up, open the fridge, put it in and "
+                         "close it, written to --out/fridge/ (frames, video.mp4, rollout.json).")
     p.add_argument("--out", default="out/demo", help="output folder (default out/demo)")
     p.add_argument("--seed", type=int, default=0, help="seed for every room (default 0)")
     p.add_argument("--split", default="seen", choices=STYLE_SPLITS, help="style split (default seen)")
     _scene_args(p)
     p.set_defaults(func=cmd_demo)
+
+    p = verbs.add_parser("rollout", help="run a list of actions in a scene and write frames, a video and a log",
+                         description="Reset the simulator on a scene, run the comma-separated --actions (navigation "
+                         "names, or Action:objectId for interactions, e.g. OpenObject:Fridge|+04.35|+00.00|+00.39), and "
+                         "write frames/NNN.png, video.mp4 (each frame annotated with the action and its success) and "
+                         "rollout.json into --out.")
+    p.add_argument("--scene", required=True, help="a scene.json file, or a scene id such as Kitchen_17_unseen")
+    p.add_argument("--actions", required=True, help="comma-separated actions, e.g. MoveAhead,RotateLeft,LookDown")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--seed", type=int, default=0, help="seed of the agent's start on the grid (default 0)")
+    p.add_argument("--size", type=int, default=300, help="frame size in pixels (default 300)")
+    p.add_argument("--shadows", action="store_true", help="render shadows (about 10x slower without a GPU)")
+    p.set_defaults(func=cmd_rollout)
 
     p = verbs.add_parser("catalog", help="render every catalog class alone into one contact sheet",
                          description="Render each catalog class on its own and write a labelled contact sheet (PNG).")

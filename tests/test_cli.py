@@ -31,3 +31,25 @@ def test_bad_room_type_is_a_clear_error():
     result = run("scene", "--room-type", "Garage", "--seed", "1", "--out", "x")
     assert result.returncode == 2
     assert "invalid choice: 'Garage'" in result.stderr and "Kitchen" in result.stderr
+
+
+def test_rollout_writes_a_video_and_reports_failures(tmp_path):
+    assert main(["rollout", "--scene", "Bathroom_1_seen", "--actions", "RotateLeft,LookUp,LookUp,LookUp,LookUp,LookUp",
+                 "--out", str(tmp_path), "--size", "64"]) == 0
+    log = json.loads((tmp_path / "rollout.json").read_text())
+    assert [s["success"] for s in log["steps"][1:]] == [True, True, True, True, True, False]
+    assert (tmp_path / "video.mp4").stat().st_size > 0
+
+
+def test_rollout_rejects_an_unknown_action():
+    result = run("rollout", "--scene", "Bathroom_1_seen", "--actions", "MoveAhead,Fly", "--out", "x")
+    assert result.returncode == 2 and "unknown action 'Fly'" in result.stderr and "MoveAhead" in result.stderr
+
+
+def test_scripted_fridge_task_succeeds(tmp_path):
+    from moca_sim.cli import fridge_demo
+
+    records = fridge_demo(tmp_path, 64, False)
+    interactions = [r for r in records if r["object_id"]]
+    assert [r["action"] for r in interactions] == ["PickupObject", "OpenObject", "PutObject", "CloseObject"]
+    assert all(r["success"] for r in records[1:])

@@ -18,10 +18,10 @@ import numpy as np
 
 from moca_sim.catalog import get_class
 from moca_sim.catalog.materials import MaterialSpec
-from moca_sim.catalog.table import LIGHT_SOURCES
 from moca_sim.catalog.meshes import collision_hulls, visual_mesh
 from moca_sim.catalog.parts import Link, Part, Surface
 from moca_sim.catalog.shapes.registry import make_shape
+from moca_sim.catalog.table import LIGHT_SOURCES
 from moca_sim.catalog.textures import load_texture
 from moca_sim.scene.spec import Instance, SceneSpec, Wall
 

@@ -16,7 +16,8 @@ import mujoco
 import numpy as np
 
 from moca_sim.catalog import get_class
-from moca_sim.sim.metadata import inside, receptacle_chain, surface_frame
+from moca_sim.scene.settle import settle
+from moca_sim.sim.metadata import inside, instance_boxes, receptacle_chain, surface_frame
 from moca_sim.sim.slicing import sliced_spec
 
 if TYPE_CHECKING:
@@ -109,32 +110,37 @@ def put(sim: Simulator, receptacle: str) -> tuple[bool, str]:
 
 
 def _free_spot(sim: Simulator, receptacle: str, held: str):
-    """A position (bottom centre) and orientation for the held object on a surface of ``receptacle``."""
-    inst = sim.spec.instance(held)
-    w, d, h = inst.size
+    """A position (bottom centre) and orientation for the held object on a surface of ``receptacle``.
+
+    Candidates are drawn on each surface (its centre first); one is free when the object's box
+    there overlaps no other free object's box.
+    """
+    w, d, h = sim.spec.instance(held).size
     rng = np.random.default_rng([sim.steps, sim.built.instance_index(receptacle)])
-    others = [o for o in sim.built.free_qpos if o != held]
-    other_pos = np.array([sim.data.qpos[sim.built.free_qpos[o]:sim.built.free_qpos[o] + 3] for o in others]).reshape(-1, 3)
-    other_r = np.array([0.5 * max(sim.spec.instance(o).size[:2]) for o in others])
-    r = 0.5 * max(w, d)
+    lo, hi = instance_boxes(sim)
+    others = [sim.built.instance_index(o) for o in sim.built.free_qpos if o != held]
+    lo, hi = lo[others], hi[others]
     for info in sim.built.surfaces:
         if info.object_id != receptacle:
             continue
         s = info.surface
-        if h > s.clearance or 2 * r > 2 * max(s.half) + 0.02:
-            continue
         center, xmat = surface_frame(sim, info)
-        hx, hy = max(0.0, s.half[0] - r), max(0.0, s.half[1] - r)
+        base = np.arctan2(xmat[1, 0], xmat[0, 0])
+        # inside a cabinet it must fit; on an open surface it may overhang (a pan on a burner)
+        if h > s.clearance or (s.enclosed and (w / 2 > s.half[0] + 0.01 or d / 2 > s.half[1] + 0.01)):
+            continue
+        hx, hy = max(0.0, s.half[0] - w / 2), max(0.0, s.half[1] - d / 2)
         for k in range(24):
-            local = np.array([0.0, 0.0]) if k == 0 else rng.uniform([-hx, -hy], [hx, hy])
+            local = np.zeros(2) if k == 0 else rng.uniform([-hx, -hy], [hx, hy])
             world = center + xmat @ np.array([local[0], local[1], 0.0])
-            if other_pos.size:
-                near = np.linalg.norm(other_pos[:, :2] - world[:2], axis=1) < (other_r + r + 0.005)
-                level = np.abs(other_pos[:, 2] - world[2]) < 0.25
-                if np.any(near & level):
-                    continue
-            yaw = np.arctan2(xmat[1, 0], xmat[0, 0])
-            return world + np.array([0.0, 0.0, 0.003]), np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
+            for turn in (0.0, np.pi, np.pi / 2, -np.pi / 2):  # a pan's handle may have to point away
+                yaw = base + turn
+                c, sn = abs(np.cos(yaw)), abs(np.sin(yaw))
+                half = np.array([c * w / 2 + sn * d / 2, sn * w / 2 + c * d / 2])
+                box_lo = np.array([*(world[:2] - half), world[2] + 0.002])
+                box_hi = np.array([*(world[:2] + half), world[2] + h])
+                if not np.any(np.all((lo < box_hi - 0.005) & (hi > box_lo + 0.005), axis=1)):
+                    return world + np.array([0.0, 0.0, 0.003]), np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
     return None
 
 
@@ -191,6 +197,7 @@ def _toggle(sim: Simulator, object_id: str, on: bool) -> tuple[bool, str]:
     if name == "Microwave" and on and st.isOpen:
         return False, "close the microwave before switching it on"
     st.isToggled = on
+    sim.states.refresh_look(object_id)
     model = sim.built.model
     bulb = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_LIGHT, f"{object_id}/bulb")
     if bulb >= 0:
@@ -198,11 +205,14 @@ def _toggle(sim: Simulator, object_id: str, on: bool) -> tuple[bool, str]:
     if on and name == "Microwave":
         for o in inside(sim, object_id):
             sim.states.heat(o)
-    if on and name == "StoveKnob":
+    if name == "StoveKnob":
         burner = _burner_of(sim, object_id)
         if burner is not None:
-            for o in inside(sim, burner):
-                sim.states.heat(o)
+            sim.states[burner].isToggled = on  # the knob works its burner, which glows while on
+            sim.states.refresh_look(burner)
+            if on:
+                for o in inside(sim, burner):
+                    sim.states.heat(o)
     if on and name == "Faucet":
         for basin in _basins_of(sim, object_id):
             for o in inside(sim, basin):
@@ -285,13 +295,11 @@ def _ramp(sim: Simulator, joints, start: list[float], goal: list[float]) -> None
 
 
 def _run(sim: Simulator, seconds: float) -> None:
-    """Step the physics (the held object riding along) for ``seconds`` or until everything is still."""
-    model, data = sim.built.model, sim.data
-    for _ in range(int(round(seconds / model.opt.timestep / 25))):
-        mujoco.mj_step(model, data, nstep=25)
-        if sim.held is not None:
-            carry(sim, sim.held)
-    mujoco.mj_forward(model, data)
+    """Step the physics until everything is still again (at most ``seconds``), the held object riding along."""
+    settle(sim.built.model, sim.data, max_time=seconds, tol=0.01, min_time=0.1)
+    if sim.held is not None:
+        carry(sim, sim.held)
+        mujoco.mj_kinematics(sim.built.model, sim.data)
 
 
 _HANDLERS = {

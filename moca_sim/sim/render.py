@@ -63,7 +63,7 @@ class SceneRenderer:
         """H×W×3 uint8 colour image."""
         self._look(view)
         self._update(data)
-        return self.renderer.render().copy()
+        return self.renderer.render()
 
     def depth(self, data: mujoco.MjData, view: View) -> np.ndarray:
         """H×W float32 depth in metres."""

@@ -254,15 +254,15 @@ class Simulator:
                     break
         model.geom_contype[self._agent_geom] = model.geom_conaffinity[self._agent_geom] = 0
         data.mocap_pos[self._agent_mocap] = saved
-        mujoco.mj_forward(model, data)
+        mujoco.mj_kinematics(model, data)
         return hit
 
     def _place_agent(self) -> None:
         x, y = self.pose.position
         self.data.mocap_pos[self._agent_mocap] = (x, y, 0.0)
-        if self.held is not None:
+        if self.held is not None:  # the agent's own body is invisible: only what it holds must be redrawn
             effects.carry(self, self.held)
-        mujoco.mj_forward(self.built.model, self.data)
+            mujoco.mj_kinematics(self.built.model, self.data)
 
     def _interact(self, action: str, mask: np.ndarray | None, object_id: str | None) -> Event:
         if (mask is None) == (object_id is None):
@@ -274,7 +274,7 @@ class Simulator:
                 return self._event(action, False, err)
             object_id = self.built.object_ids[idx]
         elif object_id not in self.states.states:
-            return self._event(action, False, f"no object {object_id!r} in this scene")
+            return self._event(action, False, f"no object {object_id!r} in this scene", object_id)
         else:
             cls = get_class(self.built.object_types[self.built.instance_index(object_id)])
             if not applies(action, cls):

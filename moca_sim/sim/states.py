@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import mujoco
 import numpy as np
 
 from moca_sim.catalog import get_class
@@ -17,6 +18,8 @@ from moca_sim.scene.builder import BuiltScene
 
 DIRT_RGB = np.array([0.42, 0.33, 0.2])
 COOKED_FACTOR = 0.55
+#: What the dark parts of a switched-on thing look like: a lit screen, a glowing burner.
+GLOW_RGB = {"Television": (0.35, 0.6, 0.95), "StoveBurner": (0.95, 0.3, 0.1), "Laptop": (0.35, 0.6, 0.95)}
 
 
 @dataclass
@@ -48,6 +51,7 @@ class StateTable:
         self._matid = model.geom_matid.copy()
         self._mat_rgba = model.mat_rgba.copy()
         self._geoms: dict[str, np.ndarray] = {}
+        self._dark = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_MATERIAL, "dark")
         visible = model.geom_group < 3
         for k, oid in enumerate(self.built.object_ids):
             self._geoms[oid] = np.flatnonzero((self.built.geom_instance == k) & visible)
@@ -96,24 +100,20 @@ class StateTable:
         """Recolour an instance's visible geoms from its original look and its state."""
         model = self.built.model
         st = self.states[object_id]
+        glow = GLOW_RGB.get(self.built.object_types[self.built.instance_index(object_id)]) if st.isToggled else None
         for g in self._geoms[object_id]:
             mat = self._matid[g]
             rgba = (self._mat_rgba[mat] if mat >= 0 else self._rgba[g]).copy()
+            lit = glow is not None and mat == self._dark and mat >= 0
+            if lit:
+                rgba[:3] = glow
             if st.isCooked:
                 rgba[:3] *= COOKED_FACTOR
             if st.isDirty:
                 rgba[:3] = 0.45 * rgba[:3] + 0.55 * DIRT_RGB
-            changed = st.isCooked or st.isDirty
+            changed = st.isCooked or st.isDirty or lit
             model.geom_matid[g] = -1 if changed else mat
             model.geom_rgba[g] = rgba if changed else self._rgba[g]
 
-    def set_light(self, light_id: int, on: bool) -> None:
-        """Switch one of the model's lights (a lamp's bulb)."""
-        self.built.model.light_active[light_id] = on
-
-
-def lamp_light_name(object_id: str) -> str:
-    """The name of the light a lamp instance carries."""
-    return f"{object_id}/bulb"
 
 

@@ -273,3 +273,25 @@ def test_random_soak_raises_nothing_and_loses_nothing():
             for oid, a in s.built.free_qpos.items():
                 x, y, z = s.data.qpos[a:a + 3]
                 assert z > -0.02 and min(xs) - 0.05 < x < max(xs) + 0.05 and min(ys) - 0.05 < y < max(ys) + 0.05, oid
+
+
+def test_a_stove_knob_lights_its_burner_and_heats_the_pan_on_it(kitchen):
+    with Simulator(SimConfig(width=64, height=64)) as s:
+        s.reset(kitchen)
+        knob = first(kitchen, "StoveKnob")
+        from moca_sim.sim.effects import _burner_of
+
+        burner = _burner_of(s, knob)
+        pan = next(o for o in kitchen.objects if o.object_type in ("Pan", "Pot", "Kettle"))
+        face(s, pan.parent)
+        if kitchen.instance(pan.parent).object_type in ("Cabinet", "Drawer", "Fridge"):
+            assert s.step("OpenObject", object_id=pan.parent).last_action_success
+        pan = pan.object_id
+        assert s.step("PickupObject", object_id=pan).last_action_success
+        face(s, burner)
+        assert s.step("PutObject", object_id=burner).last_action_success
+        geoms = s.states._geoms[burner]
+        before = s.built.model.geom_rgba[geoms].copy()
+        assert s.step("ToggleObjectOn", object_id=knob).last_action_success
+        assert s.states[burner].isToggled and s.states[pan].temperature == "Hot"
+        assert not np.array_equal(s.built.model.geom_rgba[geoms], before)  # it glows

@@ -1,0 +1,1 @@
+"""The expert: symbolic plans, navigation search, low-level expansion and replay checks."""

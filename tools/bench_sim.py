@@ -1,0 +1,297 @@
+"""Simulator benchmark: what one step costs against a bare MuJoCo render, and memory over a long run.
+
+For 300×300 and 128×128 frames, in Kitchen_0_seen and LivingRoom_0_seen:
+
+  bare        frames/s of ``mujoco.Renderer`` (update_scene + render, no simulator) of the same
+              settled scene, from the viewpoints the navigation run visits: the baseline, measured
+              in the same run so that the ratios do not depend on this machine's speed today
+  nav         ``Simulator.step`` steps/s over random MoveAhead/Rotate/Look actions (seeded)
+  open/close  steps/s alternating CloseObject/OpenObject by objectId on the nearest openable that
+              opens, the agent standing in front of it
+  pick/put    steps/s alternating PickupObject/PutObject by objectId: a loose object and the
+              receptacle it lies on, both within reach
+
+Each rate is the median of three blocks; each navigation step is timed next to a bare render of
+the view it ends at, and every bare frame must equal the simulator's. A step's cost is
+printed in bare renders against the targets (a navigation step ≤ 1.3, an interaction step ≤ 4),
+with PASS or MISS; ``ok`` counts the steps that succeeded. Then, in a fresh process at 300×300:
+peak (ru_maxrss) and current (/proc/self/statm) resident memory after building both scenes once,
+after ``--steps`` random actions and after ``--resets`` scene resets; growth over 50 MB in a
+phase is flagged.
+
+    python tools/bench_sim.py --quick
+    python tools/bench_sim.py
+"""
+
+from __future__ import annotations
+
+import moca_sim  # noqa: F401  (chooses MuJoCo's GL backend before mujoco is first imported)
+
+import argparse
+import math
+import multiprocessing
+import os
+import resource
+import statistics
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+
+import mujoco
+import numpy as np
+from tqdm import tqdm
+
+from moca_sim.catalog import get_class
+from moca_sim.scene import generate_scene
+from moca_sim.scene.spec import SceneSpec
+from moca_sim.sim.actions import INTERACTION, NAVIGATION
+from moca_sim.sim.agent import AgentPose
+from moca_sim.sim.metadata import instance_boxes
+from moca_sim.sim.render import View
+from moca_sim.sim.simulator import SimConfig, Simulator
+
+SIZES = (300, 128)
+ROOMS = ("Kitchen", "LivingRoom")
+NAV_TARGET, INTERACTION_TARGET = 1.3, 4.0
+GROWTH_LIMIT_MB = 50.0
+BLOCKS = 3
+#: Untimed navigation steps and bare renders first (the software rasteriser's first frames are slow).
+WARM_UP = 20
+#: Share of the memory run's random actions that are navigation (the rest: an interaction on a random object).
+NAV_SHARE = 0.8
+
+
+class BareRenderer:
+    """A plain ``mujoco.Renderer`` with a free camera, set up as the simulator's (no shadows)."""
+
+    def __init__(self, model: mujoco.MjModel, size: int):
+        self.renderer = mujoco.Renderer(model, height=size, width=size)
+        self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
+        self.camera = mujoco.MjvCamera()
+        self.camera.type = mujoco.mjtCamera.mjCAMERA_FREE
+        self.camera.distance = 1.0
+
+    def render(self, data: mujoco.MjData, view: View) -> np.ndarray:
+        """One RGB frame from ``view``."""
+        yaw, pitch = math.radians(view.yaw), math.radians(view.pitch)
+        forward = (math.cos(pitch) * math.cos(yaw), math.cos(pitch) * math.sin(yaw), -math.sin(pitch))
+        self.camera.lookat[:] = [e + f for e, f in zip(view.eye, forward)]
+        self.camera.azimuth, self.camera.elevation = view.yaw, -view.pitch
+        self.renderer.update_scene(data, self.camera)
+        return self.renderer.render()
+
+    def close(self) -> None:
+        self.renderer.close()
+
+
+def _rate(n: int, seconds: float) -> float:
+    return n / seconds if seconds > 0 else float("inf")
+
+
+def time_nav_and_bare(sim: Simulator, n: int, seed: int, desc: str) -> tuple[float, float, bool, int]:
+    """Median (nav steps/s, bare frames/s) over blocks of ``n`` random navigation steps, each step
+    timed next to a bare render of the view it ends at (so that a slow spell of the machine hits
+    both alike); whether the bare frames equal the simulator's, and how many steps succeeded."""
+    rng = np.random.default_rng(seed)
+    bare = BareRenderer(sim.built.model, sim.config.width)
+    eye_height = sim.config.eye_height
+    nav_rates, bare_rates, ok, same = [], [], 0, True
+    for _ in range(WARM_UP):
+        sim.step(str(rng.choice(NAVIGATION)))
+        bare.render(sim.data, sim.pose.view(eye_height))
+    with tqdm(total=BLOCKS * n, desc=desc, leave=False, file=sys.stderr) as bar:
+        for _ in range(BLOCKS):
+            nav_s = bare_s = 0.0
+            for action in rng.choice(NAVIGATION, size=n):
+                t0 = time.perf_counter()
+                event = sim.step(str(action))
+                t1 = time.perf_counter()
+                frame = bare.render(sim.data, event.pose.view(eye_height))
+                t2 = time.perf_counter()
+                nav_s, bare_s = nav_s + t1 - t0, bare_s + t2 - t1
+                ok += event.last_action_success
+                same &= bool(np.array_equal(frame, event.rgb))
+                bar.update()
+            nav_rates.append(_rate(n, nav_s))
+            bare_rates.append(_rate(n, bare_s))
+    bare.close()
+    return statistics.median(nav_rates), statistics.median(bare_rates), same, ok
+
+
+def _facing_poses(sim: Simulator, lo: np.ndarray, hi: np.ndarray, k: int, reach: float) -> list[tuple[float, AgentPose]]:
+    """(distance, pose) of every grid pose within ``reach`` of instance ``k``'s box (corners ``lo``,
+    ``hi``) and facing it, nearest first."""
+    out = []
+    for cell in sim.grid.cells:
+        for rotation in (0, 90, 180, 270):
+            pose = AgentPose(cell, rotation)
+            eye = pose.eye(sim.config.eye_height)
+            dist = float(np.linalg.norm(np.clip(eye, lo[k], hi[k]) - eye))
+            to_box = (lo[k] + hi[k])[:2] / 2 - eye[:2]
+            if dist <= reach and np.dot(to_box, pose.forward) >= 0.7 * np.linalg.norm(to_box):
+                out.append((dist, pose))
+    return sorted(out, key=lambda dp: dp[0])
+
+
+def setup_open_close(sim: Simulator) -> str | None:
+    """Stand the agent in front of the nearest openable that opens (left open); return its id."""
+    reach = sim.config.visibility_distance
+    built = sim.built
+    lo, hi = instance_boxes(sim)
+    candidates = []
+    for oid in dict.fromkeys(j.object_id for j in built.joints):
+        k = built.instance_index(oid)
+        if get_class(built.object_types[k]).openable and not sim.states[oid].isOpen:
+            poses = _facing_poses(sim, lo, hi, k, reach)
+            if poses:
+                candidates.append((*poses[0], oid))
+    for _, pose, oid in sorted(candidates, key=lambda c: c[0])[:10]:
+        sim.teleport(pose)
+        if sim.step("OpenObject", object_id=oid).last_action_success:
+            return oid
+    return None
+
+
+def setup_pick_put(sim: Simulator) -> tuple[str, str] | None:
+    """Stand the agent where a loose object and the open receptacle it lies on are both in reach,
+    preferring a receptacle small enough that every spot on it is in reach; return (object, receptacle)."""
+    reach = sim.config.visibility_distance
+    spec, built = sim.spec, sim.built
+    lo, hi = instance_boxes(sim)
+    candidates = []
+    for obj in spec.objects:
+        if obj.parent is None or not get_class(obj.object_type).pickupable:
+            continue
+        rec = spec.instance(obj.parent)
+        rec_cls = get_class(rec.object_type)
+        if rec_cls.openable or obj.object_type not in rec_cls.accepts:
+            continue
+        r = built.instance_index(rec.object_id)
+        for dist, pose in _facing_poses(sim, lo, hi, built.instance_index(obj.object_id), reach):
+            eye = pose.eye(sim.config.eye_height)
+            if np.linalg.norm(np.clip(eye, lo[r], hi[r]) - eye) > reach:
+                continue
+            far = np.linalg.norm(np.maximum(np.abs(lo[r] - eye), np.abs(hi[r] - eye)))
+            candidates.append((far > reach, dist, pose, obj.object_id, rec.object_id))
+            break
+    for _, _, pose, obj, rec in sorted(candidates, key=lambda c: c[:2])[:10]:
+        sim.teleport(pose)
+        if sim.step("PickupObject", object_id=obj).last_action_success:
+            if sim.step("PutObject", object_id=rec).last_action_success:
+                return obj, rec
+            return None  # it is held now; put failing again would only time failures
+    return None
+
+
+def time_alternating(sim: Simulator, pairs: list[tuple[str, str]], n: int, desc: str) -> tuple[float, str]:
+    """Median steps/s of about ``n`` steps cycling through (action, object id) ``pairs``, and
+    'succeeded/run'."""
+    rates, ok = [], 0
+    per_block = max(2, n // BLOCKS)
+    for _ in tqdm(range(BLOCKS), desc=desc, leave=False, file=sys.stderr):
+        t0 = time.perf_counter()
+        for k in range(per_block):
+            action, oid = pairs[k % len(pairs)]
+            ok += sim.step(action, object_id=oid).last_action_success
+        rates.append(_rate(per_block, time.perf_counter() - t0))
+    return statistics.median(rates), f"{ok}/{BLOCKS * per_block}"
+
+
+def _verdict(cost: float, target: float) -> str:
+    return "PASS" if cost <= target else "MISS"
+
+
+def speed_table(specs: dict[str, SceneSpec], frames: int, interactions: int, seed: int) -> None:
+    """Print the speed table for every frame size and room."""
+    print(f"{'size':>7} {'room':>10} {'bare f/s':>8} | {'step':>10} {'steps/s':>8} {'ok':>9} {'cost':>6} {'target':>6}  target met  object")
+    for size in SIZES:
+        for room, spec in specs.items():
+            with Simulator(SimConfig(width=size, height=size)) as sim:
+                sim.reset(spec, seed=seed)
+                nav, bare, same, nav_ok = time_nav_and_bare(sim, frames, seed, f"{room} {size}px nav+bare")
+                rows = [("nav", nav, f"{nav_ok}/{BLOCKS * frames}", NAV_TARGET, "frames equal bare's" if same else "FRAMES DIFFER from bare's")]
+                oid = setup_open_close(sim)
+                if oid is None:
+                    rows.append(("open/close", None, "", INTERACTION_TARGET, "no openable opens"))
+                else:
+                    rate, ok = time_alternating(sim, [("CloseObject", oid), ("OpenObject", oid)], interactions, f"{room} {size}px open/close")
+                    rows.append(("open/close", rate, ok, INTERACTION_TARGET, oid))
+                pair = setup_pick_put(sim)
+                if pair is None:
+                    rows.append(("pick/put", None, "", INTERACTION_TARGET, "no loose object to pick up and put back"))
+                else:
+                    obj, rec = pair
+                    rate, ok = time_alternating(sim, [("PickupObject", obj), ("PutObject", rec)], interactions, f"{room} {size}px pick/put")
+                    rows.append(("pick/put", rate, ok, INTERACTION_TARGET, f"{obj} on {rec}"))
+            for k, (name, rate, ok, target, note) in enumerate(rows):
+                lead = f"{size:>4}px {room:>10} {bare:8.1f}" if k == 0 else f"{'':>7} {'':>10} {'':>8}"
+                if rate is None:
+                    print(f"{lead} | {name:>10} {'n/a':>8} {'':>9} {'':>6} {target:6.1f}  {'n/a':>10}  {note}")
+                else:
+                    cost = bare / rate
+                    print(f"{lead} | {name:>10} {rate:8.1f} {ok:>9} {cost:6.2f} {target:6.1f}  {_verdict(cost, target):>10}  {note}")
+
+
+def _memory_mb() -> tuple[float, float]:
+    """(peak, current) resident memory of this process in MB."""
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # kB on Linux
+    with open("/proc/self/statm") as f:
+        current = int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
+    return peak, current
+
+
+def memory_run(steps: int, resets: int, seed: int) -> list[tuple[str, float, float]]:
+    """(phase, peak MB, current MB) of one 300×300 simulator: after both scenes are built once
+    (warming the mesh and texture caches), after ``steps`` random actions, after ``resets`` resets."""
+    specs = [generate_scene(room, 0) for room in ROOMS]
+    rows = []
+    rng = np.random.default_rng(seed)
+    with Simulator(SimConfig(width=300, height=300)) as sim:
+        for spec in specs:
+            sim.reset(spec, seed=seed)
+        rows.append(("after warm-up", *_memory_mb()))
+        ids = sim.built.object_ids
+        for _ in tqdm(range(steps), desc="memory: random steps", leave=False, file=sys.stderr):
+            if rng.random() < NAV_SHARE:
+                sim.step(str(rng.choice(NAVIGATION)))
+            else:
+                sim.step(str(rng.choice(INTERACTION)), object_id=ids[int(rng.integers(len(ids)))])
+        rows.append((f"after {steps} steps", *_memory_mb()))
+        for k in tqdm(range(resets), desc="memory: resets", leave=False, file=sys.stderr):
+            sim.reset(specs[k % len(specs)], seed=seed + k)
+        rows.append((f"after {resets} resets", *_memory_mb()))
+    return rows
+
+
+def memory_table(steps: int, resets: int, seed: int) -> None:
+    """Run :func:`memory_run` in a fresh process and print its figures."""
+    with ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn")) as pool:
+        rows = pool.submit(memory_run, steps, resets, seed).result()
+    print(f"\nmemory of one simulator process at 300x300 (the resets alternate {' and '.join(ROOMS)}):")
+    print(f"{'phase':>22} {'peak MB':>8} {'RSS MB':>8} {'growth MB':>10}")
+    for k, (phase, peak, current) in enumerate(rows):
+        growth = "" if k == 0 else f"{current - rows[k - 1][2]:+10.1f}"
+        flag = "  GROWS (> 50 MB)" if k and current - rows[k - 1][2] > GROWTH_LIMIT_MB else ""
+        print(f"{phase:>22} {peak:8.1f} {current:8.1f} {growth:>10}{flag}")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--frames", type=int, default=150, help="navigation steps and bare renders per timed block (default 150)")
+    ap.add_argument("--interactions", type=int, default=30, help="interaction steps timed per kind (default 30)")
+    ap.add_argument("--steps", type=int, default=5000, help="random actions of the memory run (default 5000)")
+    ap.add_argument("--resets", type=int, default=50, help="scene resets of the memory run (default 50)")
+    ap.add_argument("--seed", type=int, default=0, help="seed of the agent's start and the random actions (default 0)")
+    ap.add_argument("--quick", action="store_true", help="a short smoke run: 30 frames, 6 interactions, 200 steps, 3 resets")
+    args = ap.parse_args()
+    if args.quick:
+        args.frames, args.interactions, args.steps, args.resets = 30, 6, 200, 3
+
+    print(f"MUJOCO_GL={os.environ.get('MUJOCO_GL')}; cost = one step's time in bare renders of the same frame size and scene")
+    specs = {room: generate_scene(room, 0) for room in ROOMS}
+    speed_table(specs, args.frames, args.interactions, args.seed)
+    memory_table(args.steps, args.resets, args.seed)
+
+
+if __name__ == "__main__":
+    main()
