@@ -27,6 +27,8 @@ from moca_sim.scene.spec import SPEC_VERSION, Instance, Light, SceneSpec
 _ROOM_INDEX = {"Kitchen": 0, "LivingRoom": 1, "Bedroom": 2, "Bathroom": 3}
 #: Layouts drawn (each from its own sub-seed) until one holds every fixture the room requires.
 MAX_ATTEMPTS = 20
+#: How near the agent must be able to stand to the middle of a fixture's front (metres).
+REACH = 1.0
 
 
 def scene_id(room_type: str, seed: int, style_split: str) -> str:
@@ -51,11 +53,13 @@ def generate_scene(room_type: str, seed: int, style_split: str = "seen") -> Scen
         room = RoomBuilder(room_type, make_shell(room_type, rng), room_palette(rng, style_split), rng)
         recipes.RECIPES[room_type](room)
         placed = {f.object_type for f in room.fixtures}
-        if recipes.REQUIRED[room_type] <= placed:
+        missing = sorted(recipes.REQUIRED[room_type] - placed)
+        unreachable = [] if missing else room.unreachable_fixtures()
+        if not missing and not unreachable:
             room.spawn_objects()
             return room.spec(int(seed), style_split)
-    missing = sorted(recipes.REQUIRED[room_type] - placed)
-    raise RuntimeError(f"{scene_id(room_type, seed, style_split)}: no layout with {missing} in {MAX_ATTEMPTS} attempts")
+    raise RuntimeError(f"{scene_id(room_type, seed, style_split)}: no layout in {MAX_ATTEMPTS} attempts "
+                       f"(last one lacked {missing} or could not reach {unreachable})")
 
 
 @dataclass
@@ -312,6 +316,22 @@ class RoomBuilder:
             z = placed.center[2] - rest + 0.002
             return (float(xy[0]), float(xy[1]), z)
         return None
+
+    def unreachable_fixtures(self) -> list[str]:
+        """Floor fixtures the agent could not stand in front of (within ``REACH`` of their front's middle)."""
+        from moca_sim.scene.navgrid import build_nav_grid
+
+        pts = build_nav_grid(self.spec(0, "seen")).points
+        out = []
+        for f in self.fixtures:
+            cls = get_class(f.object_type)
+            if f.parent is not None or cls.kind != "fixture" or not cls.interactable:
+                continue
+            fx, fy = front_direction(f.yaw)
+            front = np.array([f.pos[0] + fx * f.size[1] / 2, f.pos[1] + fy * f.size[1] / 2])
+            if not pts.size or np.linalg.norm(pts - front, axis=1).min() > REACH:
+                out.append(f.object_id)
+        return out
 
     # --- output ----------------------------------------------------------------------------
     def lights(self) -> tuple[Light, ...]:

@@ -29,11 +29,18 @@ def test_grid_is_clear_and_connected(room_type):
     assert seen == set(grid.cells)
 
 
-def test_every_fixture_front_is_reachable():
+@pytest.mark.parametrize("room_type", ROOM_TYPES)
+def test_every_interactable_fixture_can_be_reached(room_type):
+    from moca_sim.catalog import get_class
+    from moca_sim.scene.generate import REACH
+    from moca_sim.scene.geometry import front_direction
+
     for seed in range(4):
-        spec = generate_scene("Kitchen", seed)
+        spec = generate_scene(room_type, seed)
         pts = build_nav_grid(spec).points
         for f in spec.fixtures:
-            if f.object_type in ("Fridge", "Sink", "Stove", "CounterTop"):
-                d = np.linalg.norm(pts - np.asarray(f.pos[:2]), axis=1).min()
-                assert d < 1.5, (spec.scene_id, f.object_id, d)
+            cls = get_class(f.object_type)
+            if f.parent is None and cls.kind == "fixture" and cls.interactable:
+                fx, fy = front_direction(f.yaw)
+                front = np.array([f.pos[0] + fx * f.size[1] / 2, f.pos[1] + fy * f.size[1] / 2])
+                assert np.linalg.norm(pts - front, axis=1).min() <= REACH, (spec.scene_id, f.object_id)
