@@ -99,6 +99,7 @@ def build_scene(spec: SceneSpec, extend: Callable[[mujoco.MjSpec], None] | None 
     mj.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     mj.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
     mj.option.noslip_iterations = 0
+    mj.option.enableflags |= mujoco.mjtEnableBit.mjENBL_SLEEP  # islands at rest cost nothing until touched
     mj.visual.global_.fovy = 90.0
     mj.visual.global_.offwidth = MAX_FRAME
     mj.visual.global_.offheight = MAX_FRAME

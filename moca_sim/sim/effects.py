@@ -24,7 +24,10 @@ if TYPE_CHECKING:
     from moca_sim.sim.simulator import Simulator
 
 HAND_AHEAD, HAND_DROP = 0.45, 0.3  # where a held object rides: ahead of and below the eye
-OPEN_TIME, PUT_SETTLE = 0.6, 0.6  # simulated seconds to drive a joint, to let a put object settle
+#: Simulated seconds to drive a joint through its range: slow for drawers, so what is in them
+#: rides along instead of sliding; doors carry nothing and swing faster.
+OPEN_TIME = {"slide": 0.6, "hinge": 0.35}
+PUT_SETTLE = 0.6  # at most this long for a put object to come to rest
 KNIVES = ("Knife", "ButterKnife")
 
 
@@ -112,19 +115,20 @@ def put(sim: Simulator, receptacle: str) -> tuple[bool, str]:
 def _free_spot(sim: Simulator, receptacle: str, held: str):
     """A position (bottom centre) and orientation for the held object on a surface of ``receptacle``.
 
-    Candidates are drawn on each surface (its centre first); one is free when the object's box
-    there overlaps no other free object's box.
+    Surfaces are tried nearest the camera first (the shelf the agent looks at, not the one at its
+    feet), candidates on each its centre first; one is free when the object's box there overlaps
+    no other free object's box.
     """
     w, d, h = sim.spec.instance(held).size
     rng = np.random.default_rng([sim.steps, sim.built.instance_index(receptacle)])
     lo, hi = instance_boxes(sim)
     others = [sim.built.instance_index(o) for o in sim.built.free_qpos if o != held]
     lo, hi = lo[others], hi[others]
-    for info in sim.built.surfaces:
-        if info.object_id != receptacle:
-            continue
+    eye = sim.pose.eye(sim.config.eye_height)
+    frames = [(info, *surface_frame(sim, info)) for info in sim.built.surfaces if info.object_id == receptacle]
+    frames.sort(key=lambda f: float(np.linalg.norm(f[1] - eye)))
+    for info, center, xmat in frames:
         s = info.surface
-        center, xmat = surface_frame(sim, info)
         base = np.arctan2(xmat[1, 0], xmat[0, 0])
         # inside a cabinet it must fit; on an open surface it may overhang (a pan on a burner)
         if h > s.clearance or (s.enclosed and (w / 2 > s.half[0] + 0.01 or d / 2 > s.half[1] + 0.01)):
@@ -282,7 +286,8 @@ def _ramp(sim: Simulator, joints, start: list[float], goal: list[float]) -> None
     """Move the joints' servo targets smoothly from ``start`` to ``goal`` over ``OPEN_TIME`` while
     the physics runs (gently enough that what lies in a drawer rides along), then let it settle."""
     model, data = sim.built.model, sim.data
-    chunks = int(round(OPEN_TIME / model.opt.timestep / 25))
+    duration = max(OPEN_TIME[j.kind] for j in joints)
+    chunks = int(round(duration / model.opt.timestep / 25))
     for c in range(1, chunks + 1):
         t = c / chunks
         s = t * t * (3 - 2 * t)

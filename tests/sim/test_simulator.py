@@ -251,28 +251,59 @@ def test_dirty_things_look_dirty(kitchen):
 
 
 def test_random_soak_raises_nothing_and_loses_nothing():
-    from moca_sim.sim.actions import ACTIONS
+    """2,000 random actions with random masks across four scenes: no exception, no NaN, nothing lost."""
+    from moca_sim.sim.actions import ACTIONS, INTERACTION
 
     rng = np.random.default_rng(0)
-    for room in ("Kitchen", "Bathroom"):
+    for room in ("Kitchen", "LivingRoom", "Bedroom", "Bathroom"):
         spec = generate_scene(room, 2)
         with Simulator(SimConfig(width=48, height=48)) as s:
             s.reset(spec, seed=1)
-            for _ in range(150):
+            for _ in range(500):
                 action = ACTIONS[int(rng.integers(len(ACTIONS) - 1))]  # all but Stop
                 mask = None
-                if action in ("PickupObject", "PutObject", "OpenObject", "CloseObject", "ToggleObjectOn", "ToggleObjectOff", "SliceObject"):
+                if action in INTERACTION:
                     mask = np.zeros((48, 48), bool)
                     y, x = rng.integers(0, 40, 2)
-                    mask[y:y + 8, x:x + 8] = True
+                    mask[y:y + int(rng.integers(2, 9)), x:x + int(rng.integers(2, 9))] = True
                 ev = s.step(action, mask=mask)
-                assert isinstance(ev.last_action_success, bool)
-            assert np.isfinite(s.data.qpos).all()
-            xs = [p[0] for p in spec.footprint]
-            ys = [p[1] for p in spec.footprint]
+                assert isinstance(ev.last_action_success, bool) and (ev.last_action_success or ev.error_message)
+            assert np.isfinite(s.data.qpos).all() and np.isfinite(s.data.qvel).all()
+            xs = [p[0] for p in s.spec.footprint]
+            ys = [p[1] for p in s.spec.footprint]
             for oid, a in s.built.free_qpos.items():
                 x, y, z = s.data.qpos[a:a + 3]
                 assert z > -0.02 and min(xs) - 0.05 < x < max(xs) + 0.05 and min(ys) - 0.05 < y < max(ys) + 0.05, oid
+
+
+_REPLAY = """
+import hashlib, json, sys
+import numpy as np
+from moca_sim.scene import generate_scene
+from moca_sim.sim.simulator import SimConfig, Simulator
+h = hashlib.sha256()
+with Simulator(SimConfig(width=64, height=64)) as s:
+    s.reset(generate_scene("Kitchen", 3), seed=2)
+    rng = np.random.default_rng(7)
+    for k in range(40):
+        action = ["MoveAhead", "RotateLeft", "LookDown", "OpenObject", "PickupObject", "LookUp"][k % 6]
+        mask = None
+        if action.endswith("Object"):
+            seg = s.instance_segmentation()
+            mask = seg == seg[32, 32]
+        ev = s.step(action, mask=mask)
+        h.update(ev.rgb.tobytes()); h.update(s.instance_segmentation().tobytes()); h.update(s.data.qpos.tobytes())
+    h.update(json.dumps(s.metadata(), sort_keys=True).encode())
+print(h.hexdigest())
+"""
+
+
+def test_same_actions_give_identical_frames_masks_and_states_across_processes():
+    import subprocess
+    import sys
+
+    runs = [subprocess.run([sys.executable, "-c", _REPLAY], capture_output=True, text=True, check=True).stdout for _ in range(2)]
+    assert runs[0] == runs[1] and len(runs[0].strip()) == 64
 
 
 def test_a_stove_knob_lights_its_burner_and_heats_the_pan_on_it(kitchen):
