@@ -15,7 +15,7 @@ Each rate is the median of three blocks; each navigation step is timed next to a
 the view it ends at, and every bare frame must equal the simulator's. A step's cost is
 printed in bare renders against the targets (a navigation step ≤ 1.3, an interaction step ≤ 4),
 with PASS or MISS; ``ok`` counts the steps that succeeded. Then, in a fresh process at 300×300:
-peak (ru_maxrss) and current (/proc/self/statm) resident memory after building both scenes once,
+peak (VmHWM) and current (VmRSS) resident memory after building both scenes once,
 after ``--steps`` random actions and after ``--resets`` scene resets; growth over 50 MB in a
 phase is flagged.
 
@@ -31,7 +31,6 @@ import argparse
 import math
 import multiprocessing
 import os
-import resource
 import statistics
 import sys
 import time
@@ -233,11 +232,17 @@ def speed_table(specs: dict[str, SceneSpec], frames: int, interactions: int, see
 
 
 def _memory_mb() -> tuple[float, float]:
-    """(peak, current) resident memory of this process in MB."""
-    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # kB on Linux
-    with open("/proc/self/statm") as f:
-        current = int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
-    return peak, current
+    """(peak, current) resident memory of this process in MB, from /proc/self/status.
+
+    VmHWM rather than ``getrusage``'s ru_maxrss: Linux carries ru_maxrss over from the parent
+    across fork and exec, so a spawned worker would report its parent's peak.
+    """
+    fields = {}
+    with open("/proc/self/status") as f:
+        for line in f:
+            key, _, value = line.partition(":")
+            fields[key] = value
+    return int(fields["VmHWM"].split()[0]) / 1024, int(fields["VmRSS"].split()[0]) / 1024
 
 
 def memory_run(steps: int, resets: int, seed: int) -> list[tuple[str, float, float]]:

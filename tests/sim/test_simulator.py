@@ -326,3 +326,55 @@ def test_a_stove_knob_lights_its_burner_and_heats_the_pan_on_it(kitchen):
         assert s.step("ToggleObjectOn", object_id=knob).last_action_success
         assert s.states[burner].isToggled and s.states[pan].temperature == "Hot"
         assert not np.array_equal(s.built.model.geom_rgba[geoms], before)  # it glows
+
+
+def test_an_ambiguous_mask_picks_the_instance_it_overlaps_most(sim, kitchen):
+    drawer = first(kitchen, "Drawer")
+    face(sim, drawer)
+    sim.step("LookDown")
+    seg = sim.instance_segmentation()
+    ids, counts = np.unique(seg[seg >= 0], return_counts=True)
+    openable = [int(i) for i, c in zip(ids, counts) if c > 30 and sim.built.object_types[i] in ("Drawer", "Cabinet", "Fridge")]
+    assert len(openable) >= 2
+    a, b = openable[:2]
+    mask = seg == a
+    mask[np.argwhere(seg == b)[:5].T.tolist()] = True  # a sliver of the other one
+    assert sim.step("OpenObject", mask=mask).target == sim.built.object_ids[a]
+    mask = seg == b
+    mask[np.argwhere(seg == a)[:5].T.tolist()] = True
+    assert sim.step("OpenObject", mask=mask).target == sim.built.object_ids[b]
+
+
+def test_a_full_receptacle_refuses_a_put(kitchen):
+    with Simulator(SimConfig(width=64, height=64)) as s:
+        s.reset(kitchen)
+        burner = first(kitchen, "StoveBurner")
+        vessels = [o for o in kitchen.objects if o.object_type in ("Pan", "Pot", "Kettle")][:2]
+        for k, vessel in enumerate(vessels):
+            face(s, vessel.parent)
+            if kitchen.instance(vessel.parent).object_type in ("Cabinet", "Drawer", "Fridge") and not s.states[vessel.parent].isOpen:
+                s.step("OpenObject", object_id=vessel.parent)
+            assert s.step("PickupObject", object_id=vessel.object_id).last_action_success
+            face(s, burner)
+            ev = s.step("PutObject", object_id=burner)
+            if k == 0:
+                assert ev.last_action_success
+            else:
+                assert not ev.last_action_success and "no free space" in ev.error_message
+
+
+def test_what_is_in_a_closed_fridge_is_hidden_by_its_door(kitchen):
+    fridge = first(kitchen, "Fridge")
+    inside = [o.object_id for o in kitchen.objects if o.parent == fridge]
+    assert inside
+    with Simulator(SimConfig(width=128, height=128)) as s:
+        s.reset(kitchen)
+        from moca_sim.expert.navigation import approach_pose
+
+        f = kitchen.instance(fridge)
+        s.teleport(approach_pose(s.grid, f.pos[:2], f.yaw, 1.2))
+        seen = {o["objectId"] for o in s.metadata()["objects"] if o["visible"]}
+        assert fridge in seen and not seen & set(inside)
+        assert s.step("OpenObject", object_id=fridge).last_action_success
+        seen = {o["objectId"] for o in s.metadata()["objects"] if o["visible"]}
+        assert seen & set(inside)
