@@ -24,9 +24,10 @@ if TYPE_CHECKING:
     from moca_sim.sim.simulator import Simulator
 
 HAND_AHEAD, HAND_DROP = 0.45, 0.3  # where a held object rides: ahead of and below the eye
-#: Simulated seconds to drive a joint through its range: slow for drawers, so what is in them
-#: rides along instead of sliding; doors carry nothing and swing faster.
-OPEN_TIME = {"slide": 0.6, "hinge": 0.35}
+#: Simulated seconds to drive a joint through its range: slow enough for drawers that what is in
+#: them rides along (peak acceleration 4·range/T², under 8 m/s² for a 0.4 m drawer, below
+#: friction's grip), faster for doors, which carry nothing.
+OPEN_TIME = {"slide": 0.45, "hinge": 0.3}
 PUT_SETTLE = 0.6  # at most this long for a put object to come to rest
 KNIVES = ("Knife", "ButterKnife")
 
@@ -290,7 +291,8 @@ def _ramp(sim: Simulator, joints, start: list[float], goal: list[float]) -> None
     chunks = int(round(duration / model.opt.timestep / 25))
     for c in range(1, chunks + 1):
         t = c / chunks
-        s = t * t * (3 - 2 * t)
+        # constant acceleration, then constant deceleration: the gentlest peak for the time
+        s = 2 * t * t if t < 0.5 else 1 - 2 * (1 - t) ** 2
         for j, a, b in zip(joints, start, goal):
             data.ctrl[j.actuator_id] = a + (b - a) * s
         mujoco.mj_step(model, data, nstep=25)
