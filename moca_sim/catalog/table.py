@@ -159,3 +159,7 @@ SLICED_FORM = {
 
 #: Toggleable classes that light the room when on: the builder gives each a bulb.
 LIGHT_SOURCES = frozenset({"DeskLamp", "FloorLamp"})
+
+#: Food that cooks when heated (and darkens): ALFRED's heatable food, whole and sliced.
+COOKABLE = frozenset({"Apple", "AppleSliced", "Bread", "BreadSliced", "Egg", "EggCracked", "Potato", "PotatoSliced",
+                      "Tomato", "TomatoSliced"})

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
@@ -81,9 +81,17 @@ class BuiltScene:
     free_qpos: dict[str, int]
     joints: list[JointInfo]
     surfaces: list[SurfaceInfo]
+    _index: dict[str, int] = field(default_factory=dict, repr=False)
 
     def instance_index(self, object_id: str) -> int:
-        return self.object_ids.index(object_id)
+        """The index of an instance in ``object_ids`` (and in ``geom_instance``)."""
+        if len(self._index) != len(self.object_ids):
+            self._index = {oid: k for k, oid in enumerate(self.object_ids)}
+        return self._index[object_id]
+
+    def type_of(self, object_id: str) -> str:
+        """The class of an instance."""
+        return self.object_types[self.instance_index(object_id)]
 
 
 def build_scene(spec: SceneSpec, extend: Callable[[mujoco.MjSpec], None] | None = None) -> BuiltScene:

@@ -67,7 +67,7 @@ def pickup(sim: Simulator, object_id: str) -> tuple[bool, str]:
     if sim.held is not None:
         return False, f"the hand already holds {sim.held}"
     for parent in receptacle_chain(sim, object_id):
-        cls = get_class(sim.built.object_types[sim.built.instance_index(parent)])
+        cls = get_class(sim.built.type_of(parent))
         if cls.openable and not sim.states[parent].isOpen:
             return False, f"{object_id} is inside {parent}, which is closed"
     hold(sim, object_id)
@@ -91,8 +91,8 @@ def put(sim: Simulator, receptacle: str) -> tuple[bool, str]:
     if sim.held is None:
         return False, "PutObject needs an object in the hand"
     held = sim.held
-    held_type = sim.built.object_types[sim.built.instance_index(held)]
-    rec_cls = get_class(sim.built.object_types[sim.built.instance_index(receptacle)])
+    held_type = sim.built.type_of(held)
+    rec_cls = get_class(sim.built.type_of(receptacle))
     if held_type not in rec_cls.accepts:
         return False, f"a {rec_cls.name} does not accept a {held_type}"
     if rec_cls.openable and not sim.states[receptacle].isOpen:
@@ -151,7 +151,7 @@ def _free_spot(sim: Simulator, receptacle: str, held: str):
 
 def _after_put(sim: Simulator, obj: str, receptacle: str) -> None:
     """Rules that fire when something arrives: on a lit burner it heats, in running water it is cleaned."""
-    name = sim.built.object_types[sim.built.instance_index(receptacle)]
+    name = sim.built.type_of(receptacle)
     if name == "StoveBurner" and _burner_on(sim, receptacle):
         for o in [obj, *inside(sim, obj)]:
             sim.states.heat(o)
@@ -168,7 +168,7 @@ def _drive(sim: Simulator, object_id: str, opening: bool) -> tuple[bool, str]:
     st = sim.states[object_id]
     if st.isOpen == opening:
         return False, f"{object_id} is already {'open' if opening else 'closed'}"
-    if opening and sim.built.object_types[sim.built.instance_index(object_id)] == "Microwave" and st.isToggled:
+    if opening and sim.built.type_of(object_id) == "Microwave" and st.isToggled:
         return False, "the microwave is running; switch it off first"
     goal = [j.range[1] if opening else j.range[0] for j in joints]
     start = [sim.data.ctrl[j.actuator_id] for j in joints]
@@ -179,7 +179,7 @@ def _drive(sim: Simulator, object_id: str, opening: bool) -> tuple[bool, str]:
         return False, f"{object_id} is blocked and cannot {'open' if opening else 'close'}"
     st.isOpen = opening
     sim._cache = {}
-    if not opening and sim.built.object_types[sim.built.instance_index(object_id)] == "Fridge":
+    if not opening and sim.built.type_of(object_id) == "Fridge":
         for o in inside(sim, object_id):
             sim.states.cool(o)
     return True, ""
@@ -198,7 +198,7 @@ def _toggle(sim: Simulator, object_id: str, on: bool) -> tuple[bool, str]:
     st = sim.states[object_id]
     if st.isToggled == on:
         return False, f"{object_id} is already {'on' if on else 'off'}"
-    name = sim.built.object_types[sim.built.instance_index(object_id)]
+    name = sim.built.type_of(object_id)
     if name == "Microwave" and on and st.isOpen:
         return False, "close the microwave before switching it on"
     st.isToggled = on
@@ -263,7 +263,7 @@ def _faucet_on(sim: Simulator, basin: str) -> bool:
 # --- slicing ---------------------------------------------------------------------------------
 def slice_object(sim: Simulator, object_id: str) -> tuple[bool, str]:
     held = sim.held
-    if held is None or sim.built.object_types[sim.built.instance_index(held)] not in KNIVES:
+    if held is None or sim.built.type_of(held) not in KNIVES:
         return False, "SliceObject needs a knife in the hand"
     if sim.states[object_id].isSliced:
         return False, f"{object_id} is already sliced"

@@ -276,7 +276,7 @@ class Simulator:
         elif object_id not in self.states.states:
             return self._event(action, False, f"no object {object_id!r} in this scene", object_id)
         else:
-            cls = get_class(self.built.object_types[self.built.instance_index(object_id)])
+            cls = get_class(self.built.type_of(object_id))
             if not applies(action, cls):
                 return self._event(action, False, f"{action} cannot apply to a {cls.name}", object_id)
             dist = self.distances()[self.built.instance_index(object_id)]

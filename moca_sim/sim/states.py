@@ -14,6 +14,7 @@ import mujoco
 import numpy as np
 
 from moca_sim.catalog import get_class
+from moca_sim.catalog.table import COOKABLE
 from moca_sim.scene.builder import BuiltScene
 
 DIRT_RGB = np.array([0.42, 0.33, 0.2])
@@ -70,37 +71,32 @@ class StateTable:
         """Make an object hot (and cooked if it is food that cooks), recording it as heated."""
         st = self.states[object_id]
         st.temperature = "Hot"
-        if get_class(self.built.object_types[self.built.instance_index(object_id)]).heatable:
+        if get_class(self.built.type_of(object_id)).heatable:
             self.heated.add(object_id)
-            if self._is_food(object_id):
+            if self.built.type_of(object_id) in COOKABLE:
                 st.isCooked = True
         self.refresh_look(object_id)
 
     def cool(self, object_id: str) -> None:
         """Make an object cold, recording it as cooled."""
         self.states[object_id].temperature = "Cold"
-        if get_class(self.built.object_types[self.built.instance_index(object_id)]).coolable:
+        if get_class(self.built.type_of(object_id)).coolable:
             self.cooled.add(object_id)
 
     def clean(self, object_id: str) -> None:
         """Wash an object: no longer dirty, recorded as cleaned."""
         st = self.states[object_id]
-        if get_class(self.built.object_types[self.built.instance_index(object_id)]).cleanable:
+        if get_class(self.built.type_of(object_id)).cleanable:
             st.isDirty = False
             self.cleaned.add(object_id)
             self.refresh_look(object_id)
-
-    def _is_food(self, object_id: str) -> bool:
-        name = self.built.object_types[self.built.instance_index(object_id)]
-        return name in ("Apple", "AppleSliced", "Bread", "BreadSliced", "Egg", "EggCracked", "Potato", "PotatoSliced",
-                        "Tomato", "TomatoSliced")
 
     # --- looks -----------------------------------------------------------------------------
     def refresh_look(self, object_id: str) -> None:
         """Recolour an instance's visible geoms from its original look and its state."""
         model = self.built.model
         st = self.states[object_id]
-        glow = GLOW_RGB.get(self.built.object_types[self.built.instance_index(object_id)]) if st.isToggled else None
+        glow = GLOW_RGB.get(self.built.type_of(object_id)) if st.isToggled else None
         for g in self._geoms[object_id]:
             mat = self._matid[g]
             rgba = (self._mat_rgba[mat] if mat >= 0 else self._rgba[g]).copy()
