@@ -303,7 +303,7 @@ def _ramp(sim: Simulator, joints, start: list[float], goal: list[float]) -> None
 
 def _run(sim: Simulator, seconds: float) -> None:
     """Step the physics until everything is still again (at most ``seconds``), the held object riding along."""
-    settle(sim.built.model, sim.data, max_time=seconds, tol=0.01, min_time=0.1)
+    settle(sim.built.model, sim.data, max_time=seconds, tol=0.01, min_time=0.05, window=0.05)
     if sim.held is not None:
         carry(sim, sim.held)
         mujoco.mj_kinematics(sim.built.model, sim.data)
