@@ -1,0 +1,32 @@
+"""Task sampling: only valid tasks, every type where ALFRED allows it, seeded."""
+
+import numpy as np
+import pytest
+
+from moca_sim.catalog import ROOM_TYPES
+from moca_sim.errors import InvalidValueError
+from moca_sim.tasks.sampler import sample_task, valid_tasks
+from moca_sim.tasks.types import TASK_ROOM_TYPES, TASK_TYPES
+
+
+@pytest.mark.parametrize("room_type", ROOM_TYPES)
+def test_every_allowed_task_type_has_valid_tasks(room_type):
+    tasks = valid_tasks(room_type)
+    kinds = {t.task_type for t in tasks}
+    assert kinds == {t for t in TASK_TYPES if room_type in TASK_ROOM_TYPES[t]}
+    for task in tasks:
+        assert task.check(room_type) is task
+    assert not any(t.parent_target == "Microwave" for t in tasks if t.task_type == "pick_heat_then_place_in_recep")
+    assert not any(t.parent_target == "SinkBasin" for t in tasks if t.task_type == "pick_clean_then_place_in_recep")
+
+
+def test_slicing_only_where_there_is_a_knife():
+    assert any(t.object_sliced for t in valid_tasks("Kitchen"))
+    assert not any(t.object_sliced for t in valid_tasks("Bedroom"))
+
+
+def test_sampling_is_seeded_and_refuses_the_impossible():
+    a = [sample_task("Kitchen", np.random.default_rng(3)) for _ in range(2)]
+    assert a[0] == a[1]
+    with pytest.raises(InvalidValueError, match="valid in Kitchen"):
+        sample_task("Bedroom", np.random.default_rng(0), "pick_heat_then_place_in_recep")
