@@ -36,8 +36,12 @@ def scene_id(room_type: str, seed: int, style_split: str) -> str:
     return f"{room_type}_{seed}_{style_split}"
 
 
-def generate_scene(room_type: str, seed: int, style_split: str = "seen") -> SceneSpec:
+def generate_scene(room_type: str, seed: int, style_split: str = "seen", require: dict[str, int] | None = None) -> SceneSpec:
     """Generate one furnished room of ``room_type`` (Kitchen, LivingRoom, Bedroom, Bathroom).
+
+    ``require`` asks for at least that many instances of some object classes (a task's targets:
+    1–4 copies of the object, its movable receptacle, a knife); they are placed first. A class
+    that cannot be placed that often raises an error.
 
     A layout that misses a fixture the room's tasks need (:data:`recipes.REQUIRED`) is drawn
     again from the next sub-seed, so the result is still a pure function of the inputs.
@@ -56,7 +60,7 @@ def generate_scene(room_type: str, seed: int, style_split: str = "seen") -> Scen
         missing = sorted(recipes.REQUIRED[room_type] - placed)
         unreachable = [] if missing else room.unreachable_fixtures()
         if not missing and not unreachable:
-            room.spawn_objects()
+            room.spawn_objects(require or {})
             return room.spec(int(seed), style_split)
     raise RuntimeError(f"{scene_id(room_type, seed, style_split)}: no layout in {MAX_ATTEMPTS} attempts "
                        f"(last one lacked {missing} or could not reach {unreachable})")
@@ -252,16 +256,29 @@ class RoomBuilder:
         return None
 
     # --- small objects ---------------------------------------------------------------------
-    def spawn_objects(self) -> None:
+    def spawn_objects(self, require: dict[str, int]) -> None:
         """Spread the room's small objects over the receptacles that accept them.
 
-        Classes are visited in a seeded order, cycling, so every class of the room appears
-        often; at most ``max_instances_per_class`` copies of a class; movable receptacles that
-        were placed may receive objects in turn.
+        Required classes come first, as many as asked. Then classes are visited in a seeded
+        order, cycling, so every class of the room appears often; at most
+        ``max_instances_per_class`` copies of a class; movable receptacles that were placed may
+        receive objects in turn.
         """
         pool = [c.name for c in classes_in_room(self.room_type, "object") if not c.name.endswith(("Sliced", "Cracked"))]
         cap = alfred_tables()["simulator_settings"]["max_instances_per_class"]
         counts = dict.fromkeys(pool, 0)
+        for name, n in sorted(require.items()):
+            cls = get_class(name)
+            if cls.kind != "object":
+                raise InvalidValueError(f"require asks for {name}, which is not a small object (it is a {cls.kind})")
+            placed = 0
+            for _ in range(8 * n):
+                if placed >= n:
+                    break
+                placed += self._spawn_one(name)
+            if placed < n:
+                raise InvalidValueError(f"{self.room_type}: could place only {placed} of the {n} {name} required")
+            counts[name] = placed
         target = {"Kitchen": 34, "LivingRoom": 26, "Bedroom": 24, "Bathroom": 18}[self.room_type]
         order = list(self.rng.permutation(pool))
         attempts = 0

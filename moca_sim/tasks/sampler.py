@@ -76,3 +76,26 @@ def sample_task(room_type: str, rng: np.random.Generator, task_type: str | None 
     t = types[int(rng.integers(len(types)))]
     options = valid_tasks(room_type, t)
     return options[int(rng.integers(len(options)))]
+
+
+def task_requirements(task: Task, rng: np.random.Generator) -> dict[str, int]:
+    """The small objects a scene must hold for ``task`` (ALFRED: 1–4 copies of the object, at least 2
+    for pick_two; the movable receptacle; a knife to slice with; a movable final receptacle)."""
+    low = 2 if task.task_type == "pick_two_obj_and_place" else 1
+    need = {task.object_target: int(rng.integers(low, 5))}
+    if task.mrecep_target:
+        need[task.mrecep_target] = need.get(task.mrecep_target, 0) + 1
+    if task.object_sliced:
+        need["Knife"] = need.get("Knife", 0) + 1
+    if task.parent_target and get_class(task.parent_target).kind == "object":
+        need[task.parent_target] = need.get(task.parent_target, 0) + 1
+    return need
+
+
+def scene_supports(task: Task, spec) -> bool:
+    """Whether a generated scene has every class ``task`` names (its fixtures are not all required)."""
+    present = {i.object_type for i in spec.instances}
+    named = {task.object_target, task.parent_target, task.mrecep_target, task.toggle_target} - {""}
+    if task.object_sliced:
+        named.add("Knife")
+    return named <= present

@@ -30,3 +30,28 @@ def test_sampling_is_seeded_and_refuses_the_impossible():
     assert a[0] == a[1]
     with pytest.raises(InvalidValueError, match="valid in Kitchen"):
         sample_task("Bedroom", np.random.default_rng(0), "pick_heat_then_place_in_recep")
+
+
+@pytest.mark.parametrize("room_type", ROOM_TYPES)
+def test_scenes_are_populated_for_their_task(room_type):
+    from moca_sim.scene import generate_scene
+    from moca_sim.tasks.sampler import scene_supports, task_requirements
+
+    rng = np.random.default_rng(1)
+    supported = 0
+    for k in range(6):
+        task = sample_task(room_type, rng)
+        need = task_requirements(task, rng)
+        spec = generate_scene(room_type, k, require=need)
+        counts = {name: sum(o.object_type == name for o in spec.objects) for name in need}
+        assert all(counts[name] >= n for name, n in need.items()), (task, need, counts)
+        if task.task_type == "pick_two_obj_and_place":
+            assert counts[task.object_target] >= 2
+        supported += scene_supports(task, spec)
+    assert supported >= 4
+
+
+def test_requiring_nothing_changes_nothing():
+    from moca_sim.scene import generate_scene
+
+    assert generate_scene("Bedroom", 3, require={}).to_json() == generate_scene("Bedroom", 3).to_json()
