@@ -123,7 +123,8 @@ def _free_spot(sim: Simulator, receptacle: str, held: str):
     w, d, h = sim.spec.instance(held).size
     rng = np.random.default_rng([sim.steps, sim.built.instance_index(receptacle)])
     lo, hi = instance_boxes(sim)
-    others = [sim.built.instance_index(o) for o in sim.built.free_qpos if o != held]
+    bearers = {receptacle, *receptacle_chain(sim, receptacle)} if receptacle in sim.built.free_qpos else {receptacle}
+    others = [sim.built.instance_index(o) for o in sim.built.free_qpos if o != held and o not in bearers]
     lo, hi = lo[others], hi[others]
     eye = sim.pose.eye(sim.config.eye_height)
     frames = [(info, *surface_frame(sim, info)) for info in sim.built.surfaces if info.object_id == receptacle]

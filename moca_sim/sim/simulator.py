@@ -291,14 +291,21 @@ class Simulator:
         return None if self.held is None else self.built.instance_index(self.held)
 
     def distances(self) -> np.ndarray:
-        """Distance from the camera to the nearest point of each instance's bounding box (metres)."""
+        """Distance from the agent to the nearest point of each instance's bounding box (metres).
+
+        Measured from the agent's body, the vertical line from the floor up to the camera, so
+        that what lies low in a cabinet is as near as it is across the floor (the agent reaches
+        down; it does not have to bring its eyes within reach).
+        """
         if "distances" not in self._cache:
             from moca_sim.sim.metadata import instance_boxes
 
             lo, hi = instance_boxes(self)
-            eye = self.pose.eye(self.config.eye_height)
-            nearest = np.clip(eye, lo, hi)
-            self._cache["distances"] = np.linalg.norm(nearest - eye, axis=1)
+            x, y = self.pose.position
+            dx = np.maximum(0.0, np.maximum(lo[:, 0] - x, x - hi[:, 0]))
+            dy = np.maximum(0.0, np.maximum(lo[:, 1] - y, y - hi[:, 1]))
+            dz = np.maximum(0.0, np.maximum(lo[:, 2] - self.config.eye_height, -hi[:, 2]))
+            self._cache["distances"] = np.sqrt(dx * dx + dy * dy + dz * dz)
         return self._cache["distances"]
 
     def _event(self, action: str, ok: bool, err: str, target: str | None = None) -> Event:
