@@ -10,6 +10,7 @@ fridge cools what is in it; a faucet switched on cleans what lies in its basin.
 
 from __future__ import annotations
 
+from functools import partial
 from typing import TYPE_CHECKING
 
 import mujoco
@@ -186,14 +187,6 @@ def _drive(sim: Simulator, object_id: str, opening: bool) -> tuple[bool, str]:
     return True, ""
 
 
-def open_object(sim: Simulator, object_id: str) -> tuple[bool, str]:
-    return _drive(sim, object_id, True)
-
-
-def close_object(sim: Simulator, object_id: str) -> tuple[bool, str]:
-    return _drive(sim, object_id, False)
-
-
 # --- toggling --------------------------------------------------------------------------------
 def _toggle(sim: Simulator, object_id: str, on: bool) -> tuple[bool, str]:
     st = sim.states[object_id]
@@ -203,11 +196,7 @@ def _toggle(sim: Simulator, object_id: str, on: bool) -> tuple[bool, str]:
     if name == "Microwave" and on and st.isOpen:
         return False, "close the microwave before switching it on"
     st.isToggled = on
-    sim.states.refresh_look(object_id)
-    model = sim.built.model
-    bulb = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_LIGHT, f"{object_id}/bulb")
-    if bulb >= 0:
-        model.light_active[bulb] = on
+    sim.states.refresh_look(object_id)  # a lamp's bulb, a screen, a burner follow the switch
     if on and name == "Microwave":
         for o in inside(sim, object_id):
             sim.states.heat(o)
@@ -224,14 +213,6 @@ def _toggle(sim: Simulator, object_id: str, on: bool) -> tuple[bool, str]:
             for o in inside(sim, basin):
                 sim.states.clean(o)
     return True, ""
-
-
-def toggle_on(sim: Simulator, object_id: str) -> tuple[bool, str]:
-    return _toggle(sim, object_id, True)
-
-
-def toggle_off(sim: Simulator, object_id: str) -> tuple[bool, str]:
-    return _toggle(sim, object_id, False)
 
 
 def _siblings(sim: Simulator, object_id: str, object_type: str) -> list[str]:
@@ -313,10 +294,10 @@ def _run(sim: Simulator, seconds: float) -> None:
 _HANDLERS = {
     "PickupObject": pickup,
     "PutObject": put,
-    "OpenObject": open_object,
-    "CloseObject": close_object,
-    "ToggleObjectOn": toggle_on,
-    "ToggleObjectOff": toggle_off,
+    "OpenObject": partial(_drive, opening=True),
+    "CloseObject": partial(_drive, opening=False),
+    "ToggleObjectOn": partial(_toggle, on=True),
+    "ToggleObjectOff": partial(_toggle, on=False),
     "SliceObject": slice_object,
 }
 

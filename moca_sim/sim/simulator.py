@@ -141,10 +141,6 @@ class Simulator:
                 self.states.states[oid] = st
                 self.states.refresh_look(oid)
         self.states.heated, self.states.cooled, self.states.cleaned = states.heated, states.cooled, states.cleaned
-        for oid, st in self.states.states.items():
-            bulb = mujoco.mj_name2id(self.built.model, mujoco.mjtObj.mjOBJ_LIGHT, f"{oid}/bulb")
-            if bulb >= 0:
-                self.built.model.light_active[bulb] = st.isToggled
         if self.held is not None:
             effects.hold(self, self.held)
         self._place_agent()

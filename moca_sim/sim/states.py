@@ -53,6 +53,8 @@ class StateTable:
         self._mat_rgba = model.mat_rgba.copy()
         self._geoms: dict[str, np.ndarray] = {}
         self._dark = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_MATERIAL, "dark")
+        self._bulbs = {oid: b for oid in self.built.object_ids
+                       if (b := mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_LIGHT, f"{oid}/bulb")) >= 0}
         visible = model.geom_group < 3
         for k, oid in enumerate(self.built.object_ids):
             self._geoms[oid] = np.flatnonzero((self.built.geom_instance == k) & visible)
@@ -93,9 +95,11 @@ class StateTable:
 
     # --- looks -----------------------------------------------------------------------------
     def refresh_look(self, object_id: str) -> None:
-        """Recolour an instance's visible geoms from its original look and its state."""
+        """Recolour an instance's visible geoms from its original look and its state; light its bulb if on."""
         model = self.built.model
         st = self.states[object_id]
+        if object_id in self._bulbs:
+            model.light_active[self._bulbs[object_id]] = st.isToggled
         glow = GLOW_RGB.get(self.built.type_of(object_id)) if st.isToggled else None
         for g in self._geoms[object_id]:
             mat = self._matid[g]
