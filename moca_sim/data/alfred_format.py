@@ -64,7 +64,7 @@ def _require(data: dict, path: str):
 def parse_traj(data: dict) -> Trajectory:
     """A :class:`Trajectory` from a parsed ``traj_data.json``; a missing key is named in the error."""
     low = []
-    for k, step in enumerate(_require(data, "plan.low_actions")):
+    for step in _require(data, "plan.low_actions"):
         api, disc = step["api_action"], step["discrete_action"]
         args = disc.get("args") or {}
         low.append(LowAction(canonical_action(disc["action"]), int(step["high_idx"]), api.get("objectId"),
