@@ -18,7 +18,7 @@ import numpy as np
 
 from moca_sim.catalog import get_class
 from moca_sim.scene.settle import settle
-from moca_sim.sim.metadata import inside, instance_boxes, receptacle_chain, surface_frame
+from moca_sim.sim.metadata import geom_boxes, inside, receptacle_chain, surface_frame
 from moca_sim.sim.slicing import sliced_spec
 
 if TYPE_CHECKING:
@@ -119,14 +119,17 @@ def _free_spot(sim: Simulator, receptacle: str, held: str):
 
     Surfaces are tried nearest the camera first (the shelf the agent looks at, not the one at its
     feet), candidates on each its centre first; one is free when the object's box there overlaps
-    no other free object's box.
+    no solid geom but the receptacle's own (and what carries it): no other object, no appliance
+    standing there, no wall.
     """
     w, d, h = sim.spec.instance(held).size
     rng = np.random.default_rng([sim.steps, sim.built.instance_index(receptacle)])
-    lo, hi = instance_boxes(sim)
-    bearers = {receptacle, *receptacle_chain(sim, receptacle)} if receptacle in sim.built.free_qpos else {receptacle}
-    others = [sim.built.instance_index(o) for o in sim.built.free_qpos if o != held and o not in bearers]
-    lo, hi = lo[others], hi[others]
+    built, model = sim.built, sim.built.model
+    bearers = {receptacle, *receptacle_chain(sim, receptacle)} if receptacle in built.free_qpos else {receptacle}
+    skip = np.array([built.instance_index(o) for o in bearers | {held}])
+    solid = (model.geom_contype != 0) | (model.geom_conaffinity != 0)
+    obstacles = np.flatnonzero(solid & ~np.isin(built.geom_instance, skip))  # walls, fixtures, appliances, objects
+    lo, hi = geom_boxes(sim, obstacles)
     eye = sim.pose.eye(sim.config.eye_height)
     frames = [(info, *surface_frame(sim, info)) for info in sim.built.surfaces if info.object_id == receptacle]
     frames.sort(key=lambda f: float(np.linalg.norm(f[1] - eye)))

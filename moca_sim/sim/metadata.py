@@ -16,19 +16,26 @@ if TYPE_CHECKING:
 REST_BELOW, REST_ABOVE = 0.03, 0.06
 
 
-def instance_boxes(sim: Simulator) -> tuple[np.ndarray, np.ndarray]:
-    """World-axis bounding boxes (low, high corners) of every instance's colliding and visible geoms."""
-    model, data, built = sim.built.model, sim.data, sim.built
-    geoms = np.flatnonzero(built.geom_instance >= 0)
+def geom_boxes(sim: Simulator, geoms: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """World-axis bounding boxes (low, high corners) of some geoms."""
+    model, data = sim.built.model, sim.data
     rot = data.geom_xmat[geoms].reshape(-1, 3, 3)
     center = data.geom_xpos[geoms] + np.einsum("gij,gj->gi", rot, model.geom_aabb[geoms, :3])
     half = np.einsum("gij,gj->gi", np.abs(rot), model.geom_aabb[geoms, 3:])
+    return center - half, center + half
+
+
+def instance_boxes(sim: Simulator) -> tuple[np.ndarray, np.ndarray]:
+    """World-axis bounding boxes (low, high corners) of every instance's colliding and visible geoms."""
+    built = sim.built
+    geoms = np.flatnonzero(built.geom_instance >= 0)
+    glo, ghi = geom_boxes(sim, geoms)
     n = len(built.object_ids)
     lo = np.full((n, 3), np.inf)
     hi = np.full((n, 3), -np.inf)
     owner = built.geom_instance[geoms]
-    np.minimum.at(lo, owner, center - half)
-    np.maximum.at(hi, owner, center + half)
+    np.minimum.at(lo, owner, glo)
+    np.maximum.at(hi, owner, ghi)
     return lo, hi
 
 

@@ -2,7 +2,7 @@
 
 import pytest
 
-from moca_sim.expert.planner import PlanningError, plan_subgoals, solve
+from moca_sim.expert.planner import PlanningError, plan_subgoals, replay, solve
 from moca_sim.scene import generate_scene
 from moca_sim.sim.simulator import SimConfig, Simulator
 from moca_sim.tasks import Task
@@ -16,12 +16,16 @@ from moca_sim.tasks import Task
 ])
 def test_the_expert_satisfies_kitchen_tasks(task):
     spec = generate_scene("Kitchen", 0, require={task.object_target: 1})
-    with Simulator(SimConfig(width=64, height=64)) as sim:
+    config = SimConfig(width=160, height=160)  # ALFRED's 10-pixel visibility is meant for 300x300 frames
+    with Simulator(config) as sim:
         sim.reset(spec, seed=0)
         demo = solve(sim, task.check("Kitchen"))
     assert demo.progress.goal_satisfied, demo.progress
     assert [s.action for s in demo.subgoals].count("GotoLocation") >= 2
-    assert all(k < len(demo.subgoals) for _, _, k in demo.steps)
+    assert all(s.high_idx < len(demo.subgoals) for s in demo.steps)
+    assert all((s.mask_runs is None) == (s.object_id is None) for s in demo.steps)
+    # the recorded actions and masks alone replay to the goal in a fresh simulator
+    assert replay(spec, demo, task, config).goal_satisfied
 
 
 def test_heating_follows_alfreds_macro_sequence():

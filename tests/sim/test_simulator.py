@@ -307,20 +307,23 @@ def test_same_actions_give_identical_frames_masks_and_states_across_processes():
 
 
 def test_a_stove_knob_lights_its_burner_and_heats_the_pan_on_it(kitchen):
+    from moca_sim.sim.effects import _burner_of
+
     with Simulator(SimConfig(width=64, height=64)) as s:
         s.reset(kitchen)
-        knob = first(kitchen, "StoveKnob")
-        from moca_sim.sim.effects import _burner_of
-
-        burner = _burner_of(s, knob)
         pan = next(o for o in kitchen.objects if o.object_type in ("Pan", "Pot", "Kettle"))
         face(s, pan.parent)
         if kitchen.instance(pan.parent).object_type in ("Cabinet", "Drawer", "Fridge"):
             assert s.step("OpenObject", object_id=pan.parent).last_action_success
         pan = pan.object_id
         assert s.step("PickupObject", object_id=pan).last_action_success
-        face(s, burner)
-        assert s.step("PutObject", object_id=burner).last_action_success
+        knobs = [i.object_id for i in kitchen.fixtures if i.object_type == "StoveKnob"]
+        for knob in knobs:  # the first burner with room for the pan (neighbours may crowd one)
+            burner = _burner_of(s, knob)
+            face(s, burner)
+            if s.step("PutObject", object_id=burner).last_action_success:
+                break
+        assert s.held is None
         geoms = s.states._geoms[burner]
         before = s.built.model.geom_rgba[geoms].copy()
         assert s.step("ToggleObjectOn", object_id=knob).last_action_success
@@ -348,18 +351,24 @@ def test_an_ambiguous_mask_picks_the_instance_it_overlaps_most(sim, kitchen):
 def test_a_full_receptacle_refuses_a_put(kitchen):
     with Simulator(SimConfig(width=64, height=64)) as s:
         s.reset(kitchen)
-        burner = first(kitchen, "StoveBurner")
+        burners = [i.object_id for i in kitchen.fixtures if i.object_type == "StoveBurner"]
         vessels = [o for o in kitchen.objects if o.object_type in ("Pan", "Pot", "Kettle")][:2]
-        for k, vessel in enumerate(vessels):
+        used = None
+        for vessel in vessels:
             face(s, vessel.parent)
             if kitchen.instance(vessel.parent).object_type in ("Cabinet", "Drawer", "Fridge") and not s.states[vessel.parent].isOpen:
                 s.step("OpenObject", object_id=vessel.parent)
             assert s.step("PickupObject", object_id=vessel.object_id).last_action_success
-            face(s, burner)
-            ev = s.step("PutObject", object_id=burner)
-            if k == 0:
-                assert ev.last_action_success
-            else:
+            if used is None:  # the first goes on whichever burner has room for it
+                for burner in burners:
+                    face(s, burner)
+                    if s.step("PutObject", object_id=burner).last_action_success:
+                        used = burner
+                        break
+                assert used is not None
+            else:  # the second cannot go on the same burner
+                face(s, used)
+                ev = s.step("PutObject", object_id=used)
                 assert not ev.last_action_success and "no free space" in ev.error_message
 
 
