@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 OUT    ?= out/demo
 
-.PHONY: demo test test-slow bench assets check-gl clean
+.PHONY: demo test bench assets check-gl clean
 
 $(VENV)/.installed: pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -22,9 +22,6 @@ demo: $(VENV)/.installed check-gl
 
 test: $(VENV)/.installed check-gl
 	$(PY) -m pytest -q
-
-test-slow: $(VENV)/.installed check-gl
-	$(PY) -m pytest -q -m slow
 
 bench: $(VENV)/.installed check-gl
 	$(PY) tools/bench_scenes.py
