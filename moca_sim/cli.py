@@ -10,6 +10,7 @@ from pathlib import Path
 
 from moca_sim.catalog.classes import ROOM_TYPES
 from moca_sim.catalog.materials import STYLE_SPLITS
+from moca_sim.data.splits import SPLITS
 from moca_sim.errors import MocaSimError
 
 
@@ -81,16 +82,18 @@ def cmd_rollout(args: argparse.Namespace) -> int:
     return 0
 
 
-def fridge_demo(out: Path, size: int, shadows: bool) -> list[dict]:
-    """The demo's scripted interaction: in Kitchen_0_seen, put a food item into the fridge, recorded."""
-    from moca_sim.expert.scripted import fridge_task
-    from moca_sim.scene import generate_scene
-    from moca_sim.sim.rollout import rollout
-    from moca_sim.sim.simulator import SimConfig
+def expert_demo(out: Path, index: int, size: int) -> Path:
+    """The demo's expert trial: a task sampled in a fresh scene, solved by the expert, verified by
+    replay, written in ALFRED's format under ``out``, and its video; the trial folder."""
+    from moca_sim.data.generate import GenerationOptions, generate_trial
+    from moca_sim.viz.trial_video import trial_video
 
-    spec = generate_scene("Kitchen", 0)
-    pose, actions = fridge_task(spec)
-    return rollout(spec, actions, out, SimConfig(size, size, shadows), pose=pose)
+    record = generate_trial(out, "train", index, GenerationOptions(width=size, height=size))
+    if record["status"] != "saved":
+        raise MocaSimError(f"the expert solved no task for demo index {index}: {record['error']}")
+    trial = out / record["path"]
+    trial_video(trial)
+    return trial
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
@@ -99,11 +102,33 @@ def cmd_demo(args: argparse.Namespace) -> int:
         s = write_scene(room_type, args.seed, args.split, out / room_type, args.size, args.views, args.shadows)
         print(f"{s['scene_id']:>22}: {s['fixtures']:3d} fixtures, {s['objects']:3d} objects, {s['geoms']:4d} geoms, "
               f"generate {s['generate_s']:.2f}s, build+settle {s['build_settle_s']:.2f}s -> {out / room_type}")
-    records = fridge_demo(out / "fridge", args.size, args.shadows)
-    done = [f"{r['action']} {'ok' if r['success'] else 'FAILED'}" for r in records if r["object_id"]]
-    print(f"scripted interaction ({len(records) - 1} actions): {', '.join(done)} -> {out / 'fridge' / 'video.mp4'}")
+    trial = expert_demo(out / "expert", args.seed, args.size)
+    traj = json.loads((trial / "traj_data.json").read_text())
+    ann = traj["turk_annotations"]["anns"][0]
+    print(f"expert trial: {traj['task_type']} in {traj['scene']['floor_plan']}, {len(traj['plan']['low_actions'])} actions, "
+          f"goal reached on replay\n  goal: {ann['task_desc']}\n  -> {trial / 'traj_data.json'}, {trial / 'video.mp4'}")
     print(f"demo written to {out.resolve()}")
     return 0
+
+
+def cmd_generate(args: argparse.Namespace) -> int:
+    from moca_sim.data.generate import GenerationOptions, format_summary, generate_dataset
+
+    options = GenerationOptions(args.size, args.size, args.depth, args.instance_masks)
+    counts = {split: getattr(args, split) for split in SPLITS}
+    summary = generate_dataset(args.out, counts, args.workers, options, progress=not args.quiet)
+    print(format_summary(summary))
+    print(f"dataset in {Path(args.out).resolve()} (summary.json, splits.json, progress.jsonl)")
+    return 0 if not summary["failed"] else 1
+
+
+def cmd_replay(args: argparse.Namespace) -> int:
+    from moca_sim.data.trajectory import replay_trial
+
+    progress = replay_trial(args.trial)
+    print(f"{args.trial}: {progress.satisfied} of {progress.total} goal conditions, "
+          f"goal {'satisfied' if progress.goal_satisfied else 'NOT satisfied'}")
+    return 0 if progress.goal_satisfied else 1
 
 
 def cmd_catalog(args: argparse.Namespace) -> int:
@@ -135,15 +160,37 @@ def parser() -> argparse.ArgumentParser:
     _scene_args(p)
     p.set_defaults(func=cmd_scene)
 
-    p = verbs.add_parser("demo", help="the main job: one scene of each room type, and a scripted interaction video",
+    p = verbs.add_parser("demo", help="the main job: one scene of each room type, and an expert trial with its video",
                          description="Generate one scene of each ALFRED room type and write each into --out/<RoomType>/; "
-                         "then, in Kitchen_0_seen, walk to a food item, pick it up, open the fridge, put it in and "
-                         "close it, written to --out/fridge/ (frames, video.mp4, rollout.json).")
+                         "then sample a task in a fresh scene, let the expert solve it, verify it by replay and write it "
+                         "in ALFRED's format (traj_data.json, raw_images/) with video.mp4 (goal and current instruction "
+                         "on every frame) under --out/expert/.")
     p.add_argument("--out", default="out/demo", help="output folder (default out/demo)")
-    p.add_argument("--seed", type=int, default=0, help="seed for every room (default 0)")
-    p.add_argument("--split", default="seen", choices=STYLE_SPLITS, help="style split (default seen)")
+    p.add_argument("--seed", type=int, default=0, help="seed for every room and the expert trial's index (default 0)")
+    p.add_argument("--split", default="seen", choices=STYLE_SPLITS, help="style split of the four rooms (default seen)")
     _scene_args(p)
     p.set_defaults(func=cmd_demo)
+
+    p = verbs.add_parser("generate", help="generate a dataset of expert demonstrations in ALFRED's format",
+                         description="Generate expert demonstrations with language into --out in ALFRED's layout "
+                         "(<split>/<task>-<Object>-<Mrecep>-<Parent>-<scene>/trial_*/traj_data.json and raw_images/). "
+                         "Every saved demonstration has been replayed to its goal from its actions and masks. Trial k "
+                         "of a split always gives the same files; an interrupted run resumes where it stopped.")
+    p.add_argument("--out", required=True, help="dataset folder (created, or resumed if it exists)")
+    for split in SPLITS:
+        p.add_argument(f"--{split.replace('_', '-')}", type=int, default=0, metavar="N", help=f"number of {split} trials (default 0)")
+    p.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
+    p.add_argument("--size", type=int, default=300, help="frame size in pixels (default 300, ALFRED's)")
+    p.add_argument("--depth", action="store_true", help="also write depth_images/ (uint16 millimetres)")
+    p.add_argument("--instance-masks", action="store_true", help="also write instance_masks/ (uint16, k+1 = scene.object_ids[k])")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_generate)
+
+    p = verbs.add_parser("replay", help="replay a written trial from its traj_data.json alone and check its goal",
+                         description="Rebuild a trial's scene from the SceneSpec in its traj_data.json, run its recorded "
+                         "actions with their masks, and report the goal conditions reached (exit 1 if not all).")
+    p.add_argument("--trial", required=True, help="a trial folder (holding traj_data.json)")
+    p.set_defaults(func=cmd_replay)
 
     p = verbs.add_parser("rollout", help="run a list of actions in a scene and write frames, a video and a log",
                          description="Reset the simulator on a scene, run the comma-separated --actions (navigation "

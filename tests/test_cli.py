@@ -46,10 +46,16 @@ def test_rollout_rejects_an_unknown_action():
     assert result.returncode == 2 and "unknown action 'Fly'" in result.stderr and "MoveAhead" in result.stderr
 
 
-def test_scripted_fridge_task_succeeds(tmp_path):
-    from moca_sim.cli import fridge_demo
+def test_the_demo_trial_is_an_expert_demonstration_with_its_video(tmp_path):
+    from moca_sim.cli import expert_demo
 
-    records = fridge_demo(tmp_path, 64, False)
-    interactions = [r for r in records if r["object_id"]]
-    assert [r["action"] for r in interactions] == ["PickupObject", "OpenObject", "PutObject", "CloseObject"]
-    assert all(r["success"] for r in records[1:])
+    trial = expert_demo(tmp_path, 0, 128)
+    traj = json.loads((trial / "traj_data.json").read_text())
+    assert traj["plan"]["low_actions"] and traj["moca_sim"]["goal_conditions"][0] == traj["moca_sim"]["goal_conditions"][1]
+    assert (trial / "video.mp4").stat().st_size > 0
+
+
+def test_generate_help_names_every_split():
+    out = run("generate", "--help").stdout
+    for option in ("--train", "--valid-seen", "--valid-unseen", "--tests-seen", "--tests-unseen", "--workers", "--out"):
+        assert option in out

@@ -33,10 +33,18 @@ class PlanningError(MocaSimError, RuntimeError):
 
 @dataclass(frozen=True)
 class Subgoal:
-    """One of ALFRED's high-level steps: an action and the instance it is about."""
+    """One of ALFRED's high-level steps and the low-level interactions it expands to.
+
+    ``object_id`` is what the step is about (GotoLocation: where to go; PutObject, HeatObject,
+    CoolObject, CleanObject: the held object); ``receptacle_id`` where it goes (the receptacle,
+    microwave, fridge or sink basin). ``ops`` are the (action, objectId) interactions, e.g. a
+    HeatObject's open, put, close, on, off, open, pick up, close.
+    """
 
     action: str
     object_id: str
+    receptacle_id: str | None = None
+    ops: tuple[tuple[str, str], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -61,108 +69,154 @@ class Demonstration:
     progress: GoalProgress
 
 
-def _reachable_instances(sim: Simulator, object_type: str) -> list[str]:
-    """Instances of a class, those lying in the open first (nothing to open first), nearest first."""
-    found = [i for i in sim.spec.instances if i.object_type == object_type]
+class _Planner:
+    """Writes one task as subgoals in a freshly reset scene; ``attempt`` > 0 draws other instances."""
 
-    def shut_in(inst) -> bool:
-        return bool(inst.parent) and get_class(sim.built.type_of(inst.parent)).openable
+    def __init__(self, sim: Simulator, attempt: int):
+        self.sim, self.attempt = sim, attempt
+        self.rng = np.random.default_rng([attempt, 7])
 
-    here = np.asarray(sim.pose.position)
-    found.sort(key=lambda i: (shut_in(i), float(np.linalg.norm(np.asarray(i.pos[:2]) - here)), i.object_id))
-    return [i.object_id for i in found]
+    def instances(self, object_type: str) -> list[str]:
+        """A class's instances: those in the open first, then nearest (reshuffled on later attempts)."""
+        sim = self.sim
+        found = [i for i in sim.spec.instances if i.object_type == object_type]
+        here = np.asarray(sim.pose.position)
+        found.sort(key=lambda i: (self.container(i.object_id) is not None,
+                                  float(np.linalg.norm(np.asarray(i.pos[:2]) - here)), i.object_id))
+        ids = [i.object_id for i in found]
+        if self.attempt and len(ids) > 1:
+            ids = [ids[int(k)] for k in self.rng.permutation(len(ids))]
+        return ids
+
+    def one(self, object_type: str) -> str:
+        found = self.instances(object_type)
+        if not found:
+            raise PlanningError(f"{self.sim.spec.scene_id} has no {object_type}")
+        return found[0]
+
+    def container(self, oid: str) -> str | None:
+        """The closed, openable instance an instance starts shut in (a drawer, the fridge), if any."""
+        parent = self.sim.spec.instance(oid).parent if oid in self.sim.states.states else None
+        while parent:
+            if get_class(self.sim.built.type_of(parent)).openable and not self.sim.states[parent].isOpen:
+                return parent
+            parent = self.sim.spec.instance(parent).parent
+        return None
+
+    def goto(self, oid: str) -> Subgoal:
+        """Walk to an instance (to what it is shut in, if it is)."""
+        return Subgoal("GotoLocation", self.container(oid) or oid)
+
+    def pickup(self, oid: str) -> Subgoal:
+        shut = self.container(oid)
+        ops = [("OpenObject", shut), ("PickupObject", oid), ("CloseObject", shut)] if shut else [("PickupObject", oid)]
+        return Subgoal("PickupObject", oid, ops=tuple(ops))
+
+    def put(self, held: str, receptacle: str) -> Subgoal:
+        """Put the held object in or on a receptacle, opening what must be opened and closing it again
+        (a movable receptacle, which will be carried on, stays open)."""
+        shut = [c for c in (self.container(receptacle),) if c]
+        if get_class(self.sim.built.type_of(receptacle)).openable:
+            shut.append(receptacle)
+        closes = [("CloseObject", c) for c in reversed(shut) if c not in self.sim.built.free_qpos]
+        ops = [("OpenObject", c) for c in shut] + [("PutObject", receptacle)] + closes
+        return Subgoal("PutObject", held, receptacle, tuple(ops))
+
+    def fetch(self, oid: str) -> list[Subgoal]:
+        return [self.goto(oid), self.pickup(oid)]
+
+    def place(self, held: str, receptacle: str) -> list[Subgoal]:
+        return [self.goto(receptacle), self.put(held, receptacle)]
+
+    def plan(self, task: Task) -> list[Subgoal]:
+        """ALFRED's high-level plan for ``task``."""
+        sim, t = self.sim, task.task_type
+        objects = self.instances(task.object_target)
+        if not objects:
+            raise PlanningError(f"{sim.spec.scene_id} has no {task.object_target}")
+        obj = objects[0]
+        plan: list[Subgoal] = []
+        if task.object_sliced:
+            knife = next((k for name in KNIVES for k in self.instances(name)), None)
+            if knife is None:
+                raise PlanningError(f"{sim.spec.scene_id} has no knife to slice with")
+            shut = self.container(obj)
+            host = sim.spec.instance(obj).parent
+            if host is None:
+                raise PlanningError(f"{obj} lies on nothing to put the knife down on")
+            piece = f"{obj}|{get_class(task.object_target).sliced_form}_1"  # the first slice
+            slice_ops = [("OpenObject", shut), ("SliceObject", obj)] if shut else [("SliceObject", obj)]
+            plan += self.fetch(knife) + [self.goto(obj), Subgoal("SliceObject", obj, ops=tuple(slice_ops)),
+                                         Subgoal("PutObject", knife, host, (("PutObject", host),))]
+            pick_ops = [("PickupObject", piece), ("CloseObject", shut)] if shut else [("PickupObject", piece)]
+            plan.append(Subgoal("PickupObject", piece, ops=tuple(pick_ops)))
+            obj = piece
+        else:
+            plan += self.fetch(obj)
+        if t == "look_at_obj_in_light":
+            lamp = self.one(task.toggle_target)
+            return plan + [self.goto(lamp), Subgoal("ToggleObject", lamp, ops=(("ToggleObjectOn", lamp),))]
+        if t == "pick_and_place_with_movable_recep":
+            mrecep, parent = self.one(task.mrecep_target), self.one(task.parent_target)
+            return plan + self.place(obj, mrecep) + [self.pickup(mrecep)] + self.place(mrecep, parent)
+        parent = self.one(task.parent_target)
+        if t == "pick_clean_then_place_in_recep":
+            basin, faucet = self.one("SinkBasin"), self.one("Faucet")
+            ops = (("PutObject", basin), ("ToggleObjectOn", faucet), ("ToggleObjectOff", faucet), ("PickupObject", obj))
+            plan += [self.goto(basin), Subgoal("CleanObject", obj, basin, ops)]
+        elif t == "pick_heat_then_place_in_recep":
+            mw = self.one("Microwave")
+            ops = (("OpenObject", mw), ("PutObject", mw), ("CloseObject", mw), ("ToggleObjectOn", mw),
+                   ("ToggleObjectOff", mw), ("OpenObject", mw), ("PickupObject", obj), ("CloseObject", mw))
+            plan += [self.goto(mw), Subgoal("HeatObject", obj, mw, ops)]
+        elif t == "pick_cool_then_place_in_recep":
+            fridge = self.one("Fridge")
+            ops = (("OpenObject", fridge), ("PutObject", fridge), ("CloseObject", fridge), ("OpenObject", fridge),
+                   ("PickupObject", obj), ("CloseObject", fridge))
+            plan += [self.goto(fridge), Subgoal("CoolObject", obj, fridge, ops)]
+        plan += self.place(obj, parent)
+        if t == "pick_two_obj_and_place":
+            if len(objects) < 2:
+                raise PlanningError(f"{sim.spec.scene_id} has only one {task.object_target}")
+            plan += self.fetch(objects[1]) + self.place(objects[1], parent)
+        return plan
 
 
-def _fetch(sim: Simulator, oid: str) -> list[Subgoal]:
-    """Go to an object and pick it up, opening (and closing) what it is shut in."""
-    parent = sim.spec.instance(oid).parent
-    if parent and get_class(sim.built.type_of(parent)).openable and not sim.states[parent].isOpen:
-        return [Subgoal("GotoLocation", parent), Subgoal("OpenObject", parent), Subgoal("PickupObject", oid),
-                Subgoal("CloseObject", parent)]
-    return [Subgoal("GotoLocation", oid), Subgoal("PickupObject", oid)]
+def plan_subgoals(sim: Simulator, task: Task, attempt: int = 0) -> list[Subgoal]:
+    """ALFRED's high-level plan for ``task`` in the simulator's current scene (before slicing);
+    ``attempt`` > 0 chooses other instances of the classes involved."""
+    return _Planner(sim, attempt).plan(task)
 
 
-def _place(sim: Simulator, receptacle: str) -> list[Subgoal]:
-    """Go to a receptacle and put the held object in or on it (opening and closing it if it opens)."""
-    if get_class(sim.built.type_of(receptacle)).openable:
-        return [Subgoal("GotoLocation", receptacle), Subgoal("OpenObject", receptacle), Subgoal("PutObject", receptacle),
-                Subgoal("CloseObject", receptacle)]
-    return [Subgoal("GotoLocation", receptacle), Subgoal("PutObject", receptacle)]
+def _horizons_towards(sim: Simulator, cell: tuple[int, int], point: np.ndarray) -> list[int]:
+    """The camera horizon nearest to looking straight at ``point`` from ``cell``, and its neighbours."""
+    x, y = cell[0] * sim.grid.step, cell[1] * sim.grid.step
+    pitch = np.degrees(np.arctan2(sim.config.eye_height - point[2], np.hypot(point[0] - x, point[1] - y)))
+    best = int(np.clip(round(pitch / HORIZON_STEP) * HORIZON_STEP, HORIZON_MIN, HORIZON_MAX))
+    return [h for h in (best, best + HORIZON_STEP, best - HORIZON_STEP) if HORIZON_MIN <= h <= HORIZON_MAX]
 
 
-def _one(sim: Simulator, object_type: str) -> str:
-    found = _reachable_instances(sim, object_type)
-    if not found:
-        raise PlanningError(f"{sim.spec.scene_id} has no {object_type}")
-    return found[0]
-
-
-def plan_subgoals(sim: Simulator, task: Task) -> list[Subgoal]:
-    """ALFRED's high-level plan for ``task`` in the simulator's current scene (before slicing)."""
-    t = task.task_type
-    objects = _reachable_instances(sim, task.object_target)
-    if not objects:
-        raise PlanningError(f"{sim.spec.scene_id} has no {task.object_target}")
-    obj = objects[0]
-    plan: list[Subgoal] = []
-    if task.object_sliced:
-        knife = next((k for name in KNIVES for k in _reachable_instances(sim, name)), None)
-        if knife is None:
-            raise PlanningError(f"{sim.spec.scene_id} has no knife to slice with")
-        plan += _fetch(sim, knife) + [Subgoal("GotoLocation", obj), Subgoal("SliceObject", obj)]
-        host = sim.spec.instance(obj).parent
-        plan += [Subgoal("PutObject", host)]  # put the knife down where the object lay
-        obj = f"{obj}|{get_class(task.object_target).sliced_form}_1"  # the first slice
-        plan += [Subgoal("PickupObject", obj)]
-    else:
-        plan += _fetch(sim, obj)
-    if t == "look_at_obj_in_light":
-        lamp = _one(sim, task.toggle_target)
-        return plan + [Subgoal("GotoLocation", lamp), Subgoal("ToggleObjectOn", lamp)]
-    parent = _one(sim, task.parent_target) if t != "pick_and_place_with_movable_recep" else None
-    if t == "pick_clean_then_place_in_recep":
-        basin, faucet = _one(sim, "SinkBasin"), _one(sim, "Faucet")
-        plan += [Subgoal("GotoLocation", basin), Subgoal("PutObject", basin), Subgoal("ToggleObjectOn", faucet),
-                 Subgoal("ToggleObjectOff", faucet), Subgoal("PickupObject", obj)]
-    elif t == "pick_heat_then_place_in_recep":
-        mw = _one(sim, "Microwave")
-        plan += [Subgoal("GotoLocation", mw), Subgoal("OpenObject", mw), Subgoal("PutObject", mw), Subgoal("CloseObject", mw),
-                 Subgoal("ToggleObjectOn", mw), Subgoal("ToggleObjectOff", mw), Subgoal("OpenObject", mw),
-                 Subgoal("PickupObject", obj), Subgoal("CloseObject", mw)]
-    elif t == "pick_cool_then_place_in_recep":
-        fridge = _one(sim, "Fridge")
-        plan += [Subgoal("GotoLocation", fridge), Subgoal("OpenObject", fridge), Subgoal("PutObject", fridge),
-                 Subgoal("CloseObject", fridge), Subgoal("OpenObject", fridge), Subgoal("PickupObject", obj),
-                 Subgoal("CloseObject", fridge)]
-    elif t == "pick_and_place_with_movable_recep":
-        mrecep = _one(sim, task.mrecep_target)
-        parent = _one(sim, task.parent_target)
-        return plan + _place(sim, mrecep) + [Subgoal("PickupObject", mrecep)] + _place(sim, parent)
-    plan += _place(sim, parent)
-    if t == "pick_two_obj_and_place":
-        if len(objects) < 2:
-            raise PlanningError(f"{sim.spec.scene_id} has only one {task.object_target}")
-        plan += _fetch(sim, objects[1]) + _place(sim, parent)
-    return plan
-
-
-def interaction_pose(sim: Simulator, object_id: str, candidates: int = 10) -> AgentPose:
+def interaction_pose(sim: Simulator, object_id: str, candidates: int = 16) -> AgentPose:
     """The grid pose within reach of an instance from which it shows the most pixels.
 
-    The nearest ``candidates`` cells within reach are tried, each facing the instance, at every
-    horizon (probed with the renderer, then the agent is put back where it stood).
+    ``candidates`` cells within reach are tried (the nearest half, the rest spread out to the
+    edge of reach), each facing the instance, at the
+    horizon that looks at its centre and the two beside it (probed with the renderer; the agent
+    does not move).
     """
     from moca_sim.sim.metadata import instance_boxes
 
-    here = sim.pose
     lo, hi = instance_boxes(sim)
     k = sim.built.instance_index(object_id)
     pts = sim.grid.points
     dx = np.maximum(0.0, np.maximum(lo[k, 0] - pts[:, 0], pts[:, 0] - hi[k, 0]))
     dy = np.maximum(0.0, np.maximum(lo[k, 1] - pts[:, 1], pts[:, 1] - hi[k, 1]))
     reach = np.hypot(dx, dy)
-    order = [int(i) for i in np.argsort(reach + 1e-6 * np.arange(len(reach)), kind="stable")
-             if reach[i] <= 0.8 * sim.config.visibility_distance][:candidates]
+    near = [int(i) for i in np.argsort(reach + 1e-6 * np.arange(len(reach)), kind="stable")
+            if reach[i] <= 0.8 * sim.config.visibility_distance]
+    # the nearest cells, and cells spread out to the edge of reach (a low shelf is seen from afar)
+    spread = near[candidates // 2::max(1, (len(near) - candidates // 2) // (candidates - candidates // 2))]
+    order = near[:candidates // 2] + spread[:candidates - candidates // 2]
     if not order:
         raise PlanningError(f"no grid cell within reach of {object_id}")
     centre = (lo[k] + hi[k]) / 2
@@ -170,13 +224,12 @@ def interaction_pose(sim: Simulator, object_id: str, candidates: int = 10) -> Ag
     for i in order:
         cell = sim.grid.cells[i]
         rotation = facing(cell, sim.grid.step, centre[:2])
-        for horizon in range(HORIZON_MIN, HORIZON_MAX + 1, HORIZON_STEP):
-            sim.teleport(AgentPose(cell, rotation, horizon))
-            pixels = int((sim.instance_segmentation() == k).sum())
+        for horizon in _horizons_towards(sim, cell, centre):
+            pose = AgentPose(cell, rotation, horizon)
+            pixels = int((sim.segmentation_from(pose) == k).sum())
             score = (pixels, -reach[i], -abs(horizon - 30))
             if best is None or score > best[0]:
-                best = (score, AgentPose(cell, rotation, horizon))
-    sim.teleport(here)
+                best = (score, pose)
     if best[0][0] < sim.config.min_visible_pixels:
         raise PlanningError(f"{object_id} cannot be seen from any grid cell within reach")
     return best[1]
@@ -193,54 +246,77 @@ def _goto(sim: Simulator, object_id: str) -> list[str]:
 
 
 def _best_horizon(sim: Simulator, object_id: str) -> int:
-    """The camera horizon, from where the agent stands, that shows the most of an instance (probed, then restored)."""
+    """The camera horizon, from where the agent stands, that shows the most of an instance."""
     idx = sim.built.instance_index(object_id)
     here = sim.pose
     scores = []
     for horizon in range(HORIZON_MIN, HORIZON_MAX + 1, HORIZON_STEP):
-        sim.teleport(AgentPose(here.cell, here.rotation, horizon))
-        scores.append((int((sim.instance_segmentation() == idx).sum()), -abs(horizon - here.horizon), horizon))
-    sim.teleport(here)
+        seen = sim.segmentation_from(AgentPose(here.cell, here.rotation, horizon))
+        scores.append((int((seen == idx).sum()), -abs(horizon - here.horizon), horizon))
     return max(scores)[2]
 
 
-def _interact(sim: Simulator, sub: Subgoal, k: int, steps: list[Step]) -> None:
+def _interact(sim: Simulator, action: str, target: str, k: int, steps: list[Step]) -> None:
     """Tilt to see the target if need be, then act on it by its ground-truth mask, recording both."""
-    idx = sim.built.instance_index(sub.object_id)
+    idx = sim.built.instance_index(target)
     if (sim.instance_segmentation() == idx).sum() < 4 * sim.config.min_visible_pixels:
-        target = _best_horizon(sim, sub.object_id)
-        while sim.pose.horizon != target:
-            action = "LookDown" if target > sim.pose.horizon else "LookUp"
-            sim.step(action)
-            steps.append(Step(action, k))
+        best = _best_horizon(sim, target)
+        while sim.pose.horizon != best:
+            tilt = "LookDown" if best > sim.pose.horizon else "LookUp"
+            sim.step(tilt)
+            steps.append(Step(tilt, k))
     mask = sim.instance_segmentation() == idx
     if not mask.any():
-        raise PlanningError(f"subgoal {k} {sub}: the target cannot be seen from {sim.pose}")
-    ev = sim.step(sub.action, mask=mask)
-    if not ev.last_action_success or ev.target != sub.object_id:
-        raise PlanningError(f"subgoal {k} {sub}: {ev.error_message or f'the mask selected {ev.target}'}")
-    steps.append(Step(sub.action, k, sub.object_id, encode_mask(mask)))
+        raise PlanningError(f"subgoal {k} {action} {target}: the target cannot be seen from {sim.pose}")
+    ev = sim.step(action, mask=mask)
+    if not ev.last_action_success or ev.target != target:
+        raise PlanningError(f"subgoal {k} {action} {target}: {ev.error_message or f'the mask selected {ev.target}'}")
+    steps.append(Step(action, k, target, encode_mask(mask)))
 
 
-def solve(sim: Simulator, task: Task) -> Demonstration:
+def _carry_out(sim: Simulator, subgoals: list[Subgoal]) -> list[Step]:
+    """Expand subgoals into low-level steps in ``sim``, recording them."""
+    steps: list[Step] = []
+    for k, sub in enumerate(subgoals):
+        if sub.action == "GotoLocation":
+            for action in _goto(sim, sub.object_id):
+                ev = sim.step(action)
+                if not ev.last_action_success:
+                    raise PlanningError(f"subgoal {k} {sub.action} {sub.object_id}: {action} failed: {ev.error_message}")
+                steps.append(Step(action, k))
+        for action, target in sub.ops:
+            _interact(sim, action, target, k, steps)
+    return steps
+
+
+#: How many instance choices the expert tries before it gives a task up.
+ATTEMPTS = 4
+
+
+def solve(sim: Simulator, task: Task, attempts: int = ATTEMPTS) -> Demonstration:
     """Plan ``task`` and carry it out in ``sim`` (already reset), recording every low-level step.
 
     Interactions go through ALFRED's mask rule with the target's own instance mask, so the
-    recorded actions and masks alone replay the demonstration (:func:`replay`).
+    recorded actions and masks alone replay the demonstration (:func:`replay`). When a plan
+    fails (no free space on the chosen counter, a target that cannot be seen), the scene is
+    reset and other instances are tried, up to ``attempts`` plans; then the last error is raised.
     """
-    start = sim.pose
-    subgoals = plan_subgoals(sim, task)
-    steps: list[Step] = []
-    for k, sub in enumerate(subgoals):
-        if sub.action != "GotoLocation":
-            _interact(sim, sub, k, steps)
+    spec, start = sim.spec, sim.pose
+    error: PlanningError | None = None
+    for attempt in range(attempts):
+        if attempt:
+            sim.reset(spec, pose=start)
+        try:
+            subgoals = plan_subgoals(sim, task, attempt)
+            steps = _carry_out(sim, subgoals)
+        except PlanningError as e:
+            error = e
             continue
-        for action in _goto(sim, sub.object_id):
-            ev = sim.step(action)
-            if not ev.last_action_success:
-                raise PlanningError(f"subgoal {k} {sub}: {action} failed: {ev.error_message}")
-            steps.append(Step(action, k))
-    return Demonstration(start, subgoals, steps, goal_conditions(task, sim.metadata()))
+        progress = goal_conditions(task, sim.metadata())
+        if progress.goal_satisfied:
+            return Demonstration(start, subgoals, steps, progress)
+        error = PlanningError(f"the plan ended with {progress.satisfied} of {progress.total} goal conditions")
+    raise error
 
 
 def replay(spec, demo: Demonstration, task: Task, config=None) -> GoalProgress:

@@ -36,12 +36,17 @@ def scene_id(room_type: str, seed: int, style_split: str) -> str:
     return f"{room_type}_{seed}_{style_split}"
 
 
-def generate_scene(room_type: str, seed: int, style_split: str = "seen", require: dict[str, int] | None = None) -> SceneSpec:
+def generate_scene(room_type: str, seed: int, style_split: str = "seen", require: dict[str, int] | None = None,
+                   objects_seed: int | None = None) -> SceneSpec:
     """Generate one furnished room of ``room_type`` (Kitchen, LivingRoom, Bedroom, Bathroom).
 
     ``require`` asks for at least that many instances of some object classes (a task's targets:
     1–4 copies of the object, its movable receptacle, a knife); they are placed first. A class
     that cannot be placed that often raises an error.
+
+    ``objects_seed``, if given, draws the small objects from their own seed while the room, its
+    fixtures and its materials stay those of ``seed``: the same floor plan, differently
+    populated, as ALFRED's trials of one scene are.
 
     A layout that misses a fixture the room's tasks need (:data:`recipes.REQUIRED`) is drawn
     again from the next sub-seed, so the result is still a pure function of the inputs.
@@ -60,6 +65,9 @@ def generate_scene(room_type: str, seed: int, style_split: str = "seen", require
         missing = sorted(recipes.REQUIRED[room_type] - placed)
         unreachable = [] if missing else room.unreachable_fixtures()
         if not missing and not unreachable:
+            if objects_seed is not None:
+                room.rng = np.random.default_rng([int(seed), _ROOM_INDEX[room_type], style_split == "unseen", attempt,
+                                                  1, int(objects_seed)])
             room.spawn_objects(require or {})
             return room.spec(int(seed), style_split)
     raise RuntimeError(f"{scene_id(room_type, seed, style_split)}: no layout in {MAX_ATTEMPTS} attempts "
@@ -295,7 +303,9 @@ class RoomBuilder:
         seed = int(self.rng.integers(2**31))
         shape = make_shape(object_type, size, seed)
         hangs = shape.rest_offset > 0.0  # towels start on their holders' bars, nowhere else
-        hosts = [p for p in self.surfaces if object_type in get_class(p.host.object_type).accepts and (p.surface.bar or not hangs)]
+        swing = size[1] if any(link.joint == "hinge" for link in shape.links) else 0.0  # a lid opens upright
+        hosts = [p for p in self.surfaces if object_type in get_class(p.host.object_type).accepts
+                 and (p.surface.bar or not hangs) and (not swing or p.clearance >= size[2] + swing)]
         if not hosts:
             return False
         for i in self.rng.permutation(len(hosts)):

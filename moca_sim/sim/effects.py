@@ -40,17 +40,48 @@ def apply(sim: Simulator, action: str, object_id: str) -> tuple[bool, str]:
 
 # --- holding ---------------------------------------------------------------------------------
 def carry(sim: Simulator, object_id: str) -> None:
-    """Set a held object in front of the camera, facing where the agent faces."""
-    adr = sim.built.free_qpos[object_id]
+    """Set a held object in front of the camera, facing where the agent faces, with what rides in it."""
     fx, fy = sim.pose.forward
     x, y = sim.pose.position
     inst = sim.spec.instance(object_id)
     z = sim.config.eye_height - HAND_DROP - inst.size[2] / 2
-    sim.data.qpos[adr:adr + 3] = (x + fx * HAND_AHEAD, y + fy * HAND_AHEAD, z)
     yaw = np.radians(90.0 - sim.pose.rotation)
-    sim.data.qpos[adr + 3:adr + 7] = (np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2))
+    _set_free_pose(sim, object_id, np.array([x + fx * HAND_AHEAD, y + fy * HAND_AHEAD, z]),
+                   np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)]))
+    _move_riders(sim, object_id)
+
+
+def _set_free_pose(sim: Simulator, object_id: str, pos: np.ndarray, quat: np.ndarray) -> None:
+    adr = sim.built.free_qpos[object_id]
+    sim.data.qpos[adr:adr + 3] = pos
+    sim.data.qpos[adr + 3:adr + 7] = quat
     dof = sim.built.model.jnt_dofadr[sim.built.model.body_jntadr[sim.built.root_body[object_id]]]
     sim.data.qvel[dof:dof + 6] = 0.0
+
+
+def _free_pose(sim: Simulator, object_id: str) -> tuple[np.ndarray, np.ndarray]:
+    adr = sim.built.free_qpos[object_id]
+    return sim.data.qpos[adr:adr + 3].copy(), sim.data.qpos[adr + 3:adr + 7].copy()
+
+
+def _relative(base: tuple[np.ndarray, np.ndarray], other: tuple[np.ndarray, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """``other``'s pose in ``base``'s frame."""
+    inv = np.empty(4)
+    mujoco.mju_negQuat(inv, base[1])
+    pos, quat = np.empty(3), np.empty(4)
+    mujoco.mju_rotVecQuat(pos, other[0] - base[0], inv)
+    mujoco.mju_mulQuat(quat, inv, other[1])
+    return pos, quat
+
+
+def _move_riders(sim: Simulator, object_id: str) -> None:
+    """Put what rides in a held receptacle (an apple on a plate) where it sits relative to it."""
+    base_pos, base_quat = _free_pose(sim, object_id)
+    for rider, (rel_pos, rel_quat) in sim.riders.items():
+        pos, quat = np.empty(3), np.empty(4)
+        mujoco.mju_rotVecQuat(pos, rel_pos, base_quat)
+        mujoco.mju_mulQuat(quat, base_quat, rel_quat)
+        _set_free_pose(sim, rider, base_pos + pos, quat)
 
 
 def _set_held_physics(sim: Simulator, object_id: str, held: bool) -> None:
@@ -78,12 +109,15 @@ def pickup(sim: Simulator, object_id: str) -> tuple[bool, str]:
 def hold(sim: Simulator, object_id: str) -> None:
     """Take an object into the hand: it stops colliding and falling and rides in front of the camera.
 
-    What rides in a picked-up receptacle (a pencil in a mug) stays where it was: ALFRED lifts
-    only the object.
+    What lies in or on a picked-up receptacle (a pencil in a mug, an apple on a plate) comes
+    along, as in AI2-THOR, keeping its place in it until the receptacle is put down.
     """
+    base = _free_pose(sim, object_id)
+    sim.riders = {r: _relative(base, _free_pose(sim, r)) for r in inside(sim, object_id)}
     sim.held = object_id
     sim.states[object_id].isPickedUp = True
-    _set_held_physics(sim, object_id, True)
+    for oid in (object_id, *sim.riders):
+        _set_held_physics(sim, oid, True)
     carry(sim, object_id)
     mujoco.mj_forward(sim.built.model, sim.data)
 
@@ -102,11 +136,11 @@ def put(sim: Simulator, receptacle: str) -> tuple[bool, str]:
     if spot is None:
         return False, f"no free space for the {held_type} on or in {receptacle}"
     pos, quat = spot
-    adr = sim.built.free_qpos[held]
-    _set_held_physics(sim, held, False)
-    sim.data.qpos[adr:adr + 3] = pos
-    sim.data.qpos[adr + 3:adr + 7] = quat
-    sim.held = None
+    _set_free_pose(sim, held, pos, quat)
+    _move_riders(sim, held)
+    for oid in (held, *sim.riders):
+        _set_held_physics(sim, oid, False)
+    sim.held, sim.riders = None, {}
     sim.states[held].isPickedUp = False
     _run(sim, PUT_SETTLE)
     sim._cache = {}
@@ -120,7 +154,9 @@ def _free_spot(sim: Simulator, receptacle: str, held: str):
     Surfaces are tried nearest the camera first (the shelf the agent looks at, not the one at its
     feet), candidates on each its centre first; one is free when the object's box there overlaps
     no solid geom but the receptacle's own (and what carries it): no other object, no appliance
-    standing there, no wall.
+    standing there, no wall. Where only objects already in the receptacle are in the way (a bin
+    with a sponge in it), the object may lie on top of them if it still fits under the surface's
+    clearance.
     """
     w, d, h = sim.spec.instance(held).size
     rng = np.random.default_rng([sim.steps, sim.built.instance_index(receptacle)])
@@ -130,27 +166,35 @@ def _free_spot(sim: Simulator, receptacle: str, held: str):
     solid = (model.geom_contype != 0) | (model.geom_conaffinity != 0)
     obstacles = np.flatnonzero(solid & ~np.isin(built.geom_instance, skip))  # walls, fixtures, appliances, objects
     lo, hi = geom_boxes(sim, obstacles)
+    contents = {built.instance_index(o) for o in inside(sim, receptacle)}
+    stackable = np.isin(built.geom_instance[obstacles], list(contents))
     eye = sim.pose.eye(sim.config.eye_height)
     frames = [(info, *surface_frame(sim, info)) for info in sim.built.surfaces if info.object_id == receptacle]
     frames.sort(key=lambda f: float(np.linalg.norm(f[1] - eye)))
-    for info, center, xmat in frames:
-        s = info.surface
-        base = np.arctan2(xmat[1, 0], xmat[0, 0])
-        # inside a cabinet it must fit; on an open surface it may overhang (a pan on a burner)
-        if h > s.clearance or (s.enclosed and (w / 2 > s.half[0] + 0.01 or d / 2 > s.half[1] + 0.01)):
-            continue
-        hx, hy = max(0.0, s.half[0] - w / 2), max(0.0, s.half[1] - d / 2)
-        for k in range(24):
-            local = np.zeros(2) if k == 0 else rng.uniform([-hx, -hy], [hx, hy])
-            world = center + xmat @ np.array([local[0], local[1], 0.0])
-            for turn in (0.0, np.pi, np.pi / 2, -np.pi / 2):  # a pan's handle may have to point away
-                yaw = base + turn
-                c, sn = abs(np.cos(yaw)), abs(np.sin(yaw))
-                half = np.array([c * w / 2 + sn * d / 2, sn * w / 2 + c * d / 2])
-                box_lo = np.array([*(world[:2] - half), world[2] + 0.002])
-                box_hi = np.array([*(world[:2] + half), world[2] + h])
-                if not np.any(np.all((lo < box_hi - 0.005) & (hi > box_lo + 0.005), axis=1)):
-                    return world + np.array([0.0, 0.0, 0.003]), np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
+    for stack in (False, True):  # on top of what is already there only where nowhere else is free
+        for info, center, xmat in frames:
+            s = info.surface
+            base = np.arctan2(xmat[1, 0], xmat[0, 0])
+            # inside a cabinet it must fit; on an open surface it may overhang (a pan on a burner)
+            if h > s.clearance or (s.enclosed and (w / 2 > s.half[0] + 0.01 or d / 2 > s.half[1] + 0.01)):
+                continue
+            hx, hy = max(0.0, s.half[0] - w / 2), max(0.0, s.half[1] - d / 2)
+            for k in range(32):
+                local = np.zeros(2) if k == 0 else rng.uniform([-hx, -hy], [hx, hy])
+                world = center + xmat @ np.array([local[0], local[1], 0.0])
+                for turn in (0.0, np.pi, np.pi / 2, -np.pi / 2):  # a pan's handle may have to point away
+                    yaw = base + turn
+                    c, sn = abs(np.cos(yaw)), abs(np.sin(yaw))
+                    half = np.array([c * w / 2 + sn * d / 2, sn * w / 2 + c * d / 2])
+                    box_lo = np.array([*(world[:2] - half), world[2] + 0.002])
+                    box_hi = np.array([*(world[:2] + half), world[2] + (s.clearance if stack else h)])
+                    column = np.all((lo < box_hi - 0.005) & (hi > box_lo + 0.005), axis=1)
+                    below = column & stackable if stack else np.zeros_like(column)
+                    floor = float(hi[below].max()) if below.any() else world[2]
+                    blocked = column & ~below & (lo[:, 2] < floor + h - 0.005) & (hi[:, 2] > floor + 0.005)
+                    if floor + h <= world[2] + s.clearance and not blocked.any():
+                        quat = np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
+                        return np.array([world[0], world[1], floor + 0.003]), quat
     return None
 
 

@@ -46,7 +46,8 @@ def surface_frame(sim: Simulator, info) -> tuple[np.ndarray, np.ndarray]:
 
 
 def resting_on(sim: Simulator, object_id: str) -> str | None:
-    """The receptacle whose surface a free object rests on (the highest one under it), if any."""
+    """The receptacle a free object rests on: the highest surface just under its bottom, or else
+    the receptacle that holds it up by contact (a potato on a bowl's rim), if any."""
     adr = sim.built.free_qpos[object_id]
     pos = sim.data.qpos[adr:adr + 3]
     best, best_z = None, -np.inf
@@ -59,6 +60,27 @@ def resting_on(sim: Simulator, object_id: str) -> str | None:
         if abs(local[0]) <= s.half[0] + 0.03 and abs(local[1]) <= s.half[1] + 0.03 and -REST_BELOW <= local[2] <= REST_ABOVE:
             if center[2] > best_z:
                 best, best_z = info.object_id, center[2]
+    return best if best is not None else _supporter(sim, object_id)
+
+
+def _supporter(sim: Simulator, object_id: str) -> str | None:
+    """The receptacle touching a free object below its middle, the highest contact first (None if none)."""
+    built, data = sim.built, sim.data
+    n = data.ncon
+    if n == 0:
+        return None
+    me = built.instance_index(object_id)
+    g1, g2 = data.contact.geom1[:n], data.contact.geom2[:n]
+    i1, i2 = built.geom_instance[g1], built.geom_instance[g2]
+    other = np.where(i1 == me, i2, np.where(i2 == me, i1, -1))
+    lo, hi = instance_boxes(sim)
+    middle = (lo[me, 2] + hi[me, 2]) / 2
+    best, best_z = None, -np.inf
+    for k in np.flatnonzero(other >= 0):
+        oid = built.object_ids[other[k]]
+        z = float(data.contact.pos[k, 2])
+        if z < middle and z > best_z and get_class(built.type_of(oid)).receptacle and oid != sim.held:
+            best, best_z = oid, z
     return best
 
 

@@ -35,6 +35,7 @@ class SceneRenderer:
         self.option = mujoco.MjvOption()
         self.camera = mujoco.MjvCamera()
         self.camera.type = mujoco.mjtCamera.mjCAMERA_FREE
+        self._seg_rgb = np.empty((height, width, 3), dtype=np.uint8)
 
     def __enter__(self) -> SceneRenderer:
         return self
@@ -76,19 +77,34 @@ class SceneRenderer:
             self.renderer.disable_depth_rendering()
 
     def instances(self, data: mujoco.MjData, view: View) -> np.ndarray:
-        """H×W int32 instance index into ``built.object_ids`` (−1 for walls, floor and nothing)."""
+        """H×W int32 instance index into ``built.object_ids`` (−1 for walls, floor and nothing).
+
+        Rendered with MuJoCo's segment-id colours and decoded through one lookup table from
+        scene geom to instance (mujoco.Renderer's own decoding is five times slower).
+        """
         self._look(view)
-        self.renderer.enable_segmentation_rendering()
+        self._update(data)
+        scene, rr = self.renderer.scene, self.renderer
+        flags = scene.flags.copy()
+        scene.flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = True
+        scene.flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = True
         try:
-            self._update(data)
-            seg = self.renderer.render()
+            rr._gl_context.make_current()
+            mujoco.mjr_render(rr._rect, scene, rr._mjr_context)
+            mujoco.mjr_readPixels(self._seg_rgb, None, rr._rect, rr._mjr_context)
         finally:
-            self.renderer.disable_segmentation_rendering()
-        ids, types = seg[..., 0], seg[..., 1]
-        out = np.full(ids.shape, -1, dtype=np.int32)
-        is_geom = (types == mujoco.mjtObj.mjOBJ_GEOM) & (ids >= 0)
-        out[is_geom] = self.built.geom_instance[ids[is_geom]]
-        return out
+            np.copyto(scene.flags, flags)
+        rgb = self._seg_rgb.astype(np.int32)
+        segid = rgb[..., 0] | (rgb[..., 1] << 8) | (rgb[..., 2] << 16)
+        return self._segid_lookup(scene)[np.flipud(segid)]
+
+    def _segid_lookup(self, scene: mujoco.MjvScene) -> np.ndarray:
+        """Segment colour (scene geom index + 1, 0 = background) → instance index or −1."""
+        table = np.full(scene.ngeom + 1, -1, dtype=np.int32)
+        for g in scene.geoms[:scene.ngeom]:
+            if g.segid >= 0 and g.objtype == mujoco.mjtObj.mjOBJ_GEOM and g.objid >= 0:
+                table[g.segid + 1] = self.built.geom_instance[g.objid]
+        return table
 
     def top_down(self, data: mujoco.MjData) -> np.ndarray:
         """An orthographic bird's-eye RGB view of the whole room with the ceiling hidden."""

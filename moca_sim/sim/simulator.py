@@ -99,6 +99,7 @@ class Simulator:
         self.pose = pose
         self.states = StateTable(self.built)
         self.held: str | None = None
+        self.riders: dict = {}  # what rides in the held receptacle: objectId -> pose relative to it
         self.finished = False
         self.steps = 0
         self._place_agent()
@@ -144,6 +145,18 @@ class Simulator:
         if self.held is not None:
             effects.hold(self, self.held)
         self._place_agent()
+
+    def segmentation_from(self, pose: AgentPose) -> np.ndarray:
+        """The instance segmentation the agent would see from ``pose`` (for experts: the agent
+        stays where it is, no frame is returned, nothing else changes)."""
+        here, cache = self.pose, self._cache
+        self.pose, self._cache = pose, {}
+        self._place_agent()
+        try:
+            return self.instance_segmentation()
+        finally:
+            self.pose, self._cache = here, cache
+            self._place_agent()
 
     def teleport(self, pose: AgentPose) -> Event:
         """Stand the agent at a grid pose (for experts and scripted tests; not an agent action)."""

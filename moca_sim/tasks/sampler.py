@@ -32,7 +32,8 @@ def valid_tasks(room_type: str, task_type: str | None = None) -> tuple[Task, ...
     check_room_type(room_type)
     types = TASK_TYPES if task_type is None else (task_type,)
     present = {c.name for c in classes_in_room(room_type)}
-    objects = sorted(c.name for c in classes_in_room(room_type, "object"))
+    # a sliced or cracked form is never a task's object: ALFRED says object_sliced instead
+    objects = sorted(c.name for c in classes_in_room(room_type, "object") if not c.name.endswith(("Sliced", "Cracked")))
     receptacles = sorted(n for n in present if get_class(n).receptacle)
     out: list[Task] = []
     for t in types:

@@ -2,7 +2,7 @@
 
 import pytest
 
-from moca_sim.expert.planner import PlanningError, plan_subgoals, replay, solve
+from moca_sim.expert.planner import PlanningError, Subgoal, plan_subgoals, replay, solve
 from moca_sim.scene import generate_scene
 from moca_sim.sim.simulator import SimConfig, Simulator
 from moca_sim.tasks import Task
@@ -32,10 +32,35 @@ def test_heating_follows_alfreds_macro_sequence():
     spec = generate_scene("Kitchen", 0)
     with Simulator(SimConfig(width=48, height=48)) as sim:
         sim.reset(spec)
-        plan = [s.action for s in plan_subgoals(sim, Task("pick_heat_then_place_in_recep", "Apple", "CounterTop"))]
-    heat = ["OpenObject", "PutObject", "CloseObject", "ToggleObjectOn", "ToggleObjectOff", "OpenObject", "PickupObject", "CloseObject"]
-    i = plan.index("GotoLocation", 2)
-    assert plan[i + 1:i + 1 + len(heat)] == heat
+        plan = plan_subgoals(sim, Task("pick_heat_then_place_in_recep", "Apple", "CounterTop"))
+    assert [s.action for s in plan][-4:] == ["GotoLocation", "HeatObject", "GotoLocation", "PutObject"]
+    heat = plan[-3]
+    ops = ["OpenObject", "PutObject", "CloseObject", "ToggleObjectOn", "ToggleObjectOff", "OpenObject", "PickupObject", "CloseObject"]
+    assert [a for a, _ in heat.ops] == ops
+    assert spec.instance(heat.receptacle_id).object_type == "Microwave"
+    assert heat.ops[6][1] == heat.object_id  # it takes the apple back out
+
+
+def _shut_in(spec, oid):
+    parent = spec.instance(oid).parent
+    return parent if parent and "isOpen" in spec.instance(parent).state else None
+
+
+def test_a_receptacle_shut_in_is_reached_by_opening_what_holds_it():
+    from moca_sim.tasks.episode import sample_episode
+
+    episodes = (sample_episode("Kitchen", 0, k, task_type="pick_and_place_with_movable_recep") for k in range(40))
+    episode = next(e for e in episodes
+                   if all(_shut_in(e.spec, i.object_id) for i in e.spec.objects if i.object_type == e.task.mrecep_target))
+    with Simulator(SimConfig(width=48, height=48)) as sim:
+        sim.reset(episode.spec, seed=episode.start_seed)
+        plan = plan_subgoals(sim, episode.task)
+    put = next(s for s in plan if s.action == "PutObject" and s.object_id.split("|")[0] == episode.task.object_target)
+    cabinet = _shut_in(episode.spec, put.receptacle_id)
+    assert put.ops == (("OpenObject", cabinet), ("PutObject", put.receptacle_id), ("CloseObject", cabinet))
+    assert plan[plan.index(put) - 1] == Subgoal("GotoLocation", cabinet)
+    pickup = plan[plan.index(put) + 1]
+    assert pickup.ops == (("OpenObject", cabinet), ("PickupObject", put.receptacle_id), ("CloseObject", cabinet))
 
 
 def test_a_missing_object_is_a_planning_error():

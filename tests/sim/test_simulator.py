@@ -35,11 +35,12 @@ def first(spec, object_type: str) -> str:
     return next(i.object_id for i in spec.instances if i.object_type == object_type)
 
 
-def loose(spec, types: tuple[str, ...]) -> str:
+def loose(spec, types: tuple[str, ...]) -> str | None:
     """An object of one of ``types`` that lies in the open (not shut in a fridge, cabinet or drawer)."""
     from moca_sim.catalog import get_class
 
-    return next(o.object_id for o in spec.objects if o.object_type in types and not get_class(spec.instance(o.parent).object_type).openable)
+    return next((o.object_id for o in spec.objects
+                 if o.object_type in types and not get_class(spec.instance(o.parent).object_type).openable), None)
 
 
 def test_navigation_moves_on_the_grid_and_keeps_limits(sim):
@@ -203,14 +204,18 @@ def test_bad_input_errors(sim):
         sim.step("MoveAhead")
 
 
-def test_slicing_needs_a_knife_and_makes_slices(kitchen):
+FOODS, KNIVES = ("Apple", "Bread", "Tomato", "Potato", "Lettuce"), ("Knife", "ButterKnife")
+
+
+def test_slicing_needs_a_knife_and_makes_slices():
+    kitchen = next(spec for spec in (generate_scene("Kitchen", k) for k in range(20)) if loose(spec, FOODS) and loose(spec, KNIVES))
     with Simulator(SimConfig(width=64, height=64)) as s:
         s.reset(kitchen)
-        food = loose(kitchen, ("Apple", "Bread", "Tomato", "Potato", "Lettuce"))
+        food = loose(kitchen, FOODS)
         face(s, food)
         ev = s.step("SliceObject", object_id=food)
         assert not ev.last_action_success and "knife" in ev.error_message
-        knife = loose(kitchen, ("Knife", "ButterKnife"))
+        knife = loose(kitchen, KNIVES)
         face(s, knife)
         assert s.step("PickupObject", object_id=knife).last_action_success
         face(s, food)

@@ -1,0 +1,244 @@
+"""PyTorch datasets over a written moca_sim (or ALFRED) dataset folder.
+
+The layout is ALFRED's: ``ROOT/<split>/<task folder>/trial_*/traj_data.json`` with the frames in
+``raw_images/`` (frame k is the observation before low action k, plus one final frame) and,
+when written, ``instance_masks/`` (uint16 PNG, 0 = nothing, k + 1 = ``scene.object_ids[k]``).
+
+:class:`TrajectoryDataset` serves whole expert demonstrations, one per (trial, annotation), the
+way ALFRED and MOCA train their seq2seq agents; :func:`collate` batches them.
+:class:`FrameDataset` serves single frames with their instance masks, for a mask generator.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import cv2
+import numpy as np
+import torch
+from torch.nn.utils.rnn import pad_sequence
+from torch.utils.data import Dataset
+
+from moca_sim.catalog import CLASSES
+from moca_sim.data.alfred_format import FRAME, LowAction, parse_traj
+from moca_sim.data.splits import SPLITS, TEST_SPLITS, check_split
+from moca_sim.errors import InvalidValueError, UnknownNameError
+from moca_sim.language.vocab import GOAL, SEG, STOP, Vocab, tokenize
+from moca_sim.sim.actions import INTERACTION
+
+#: ALFRED's low-level action tokens; an action's index is its position.
+ACTION_VOCAB = ("<<pad>>", "<<seg>>", "<<stop>>", "LookDown_15", "LookUp_15", "RotateLeft_90", "RotateRight_90", "MoveAhead_25",
+                "PickupObject", "PutObject", "OpenObject", "CloseObject", "ToggleObjectOn", "ToggleObjectOff", "SliceObject")
+#: Target-object classes: ``<<none>>`` (index 0, navigation and stop), then the catalog's classes sorted.
+CLASS_VOCAB = ("<<none>>",) + tuple(sorted(CLASSES))
+
+_ACTION_INDEX = {a: k for k, a in enumerate(ACTION_VOCAB)}
+_CLASS_INDEX = {c: k for k, c in enumerate(CLASS_VOCAB)}
+#: ALFRED's token of each canonical navigation action (interactions keep their name).
+_ALFRED_TOKEN = {"MoveAhead": "MoveAhead_25", "RotateLeft": "RotateLeft_90", "RotateRight": "RotateRight_90",
+                 "LookUp": "LookUp_15", "LookDown": "LookDown_15"}
+#: Fields :func:`collate` keeps as lists (their sizes differ along more than the first axis, or are not tensors).
+_LIST_FIELDS = ("masks", "instructions")
+
+
+def object_class(object_id: str) -> str:
+    """The class of an objectId: the part before the first ``|``, or for a slice the last part less ``_N``."""
+    parts = object_id.split("|")
+    return parts[4].rsplit("_", 1)[0] if len(parts) >= 5 else parts[0]
+
+
+def class_index(object_id: str) -> int:
+    """The :data:`CLASS_VOCAB` index of an objectId's class; an unknown class is an error listing them."""
+    name = object_class(object_id)
+    if name not in _CLASS_INDEX:
+        raise UnknownNameError("object class", name, CLASS_VOCAB[1:])
+    return _CLASS_INDEX[name]
+
+
+def trial_dirs(root: str | Path, split: str) -> list[Path]:
+    """The trial folders of ``split`` under dataset ``root``, sorted."""
+    root = Path(root)
+    if not root.is_dir():
+        raise InvalidValueError(f"dataset folder {root} does not exist")
+    check_split(split)
+    if not (root / split).is_dir():
+        present = [s for s in SPLITS if (root / s).is_dir()]
+        raise InvalidValueError(f"dataset {root} has no split {split!r}; splits present: {', '.join(present) or 'none'}")
+    return sorted(p.parent for p in (root / split).glob("*/trial_*/traj_data.json"))
+
+
+def _read_json(trial: Path) -> dict:
+    return json.loads((trial / "traj_data.json").read_text())
+
+
+def build_language_vocab(root: str | Path, split: str = "train") -> Vocab:
+    """The word vocabulary of every annotation (goal and step descriptions) of a split."""
+    texts = []
+    for trial in trial_dirs(root, split):
+        for ann in _read_json(trial)["turk_annotations"]["anns"]:
+            texts += [ann["task_desc"], *ann["high_descs"]]
+    return Vocab.build(texts)
+
+
+def _read_frame(path: Path) -> np.ndarray:
+    """An RGB uint8 H×W×3 frame; a missing or unreadable file is an error naming it."""
+    image = cv2.imread(str(path), cv2.IMREAD_COLOR) if path.is_file() else None
+    if image is None:
+        raise InvalidValueError(f"frame {path} is missing or unreadable")
+    return cv2.cvtColor(image, cv2.COLOR_BGR2RGB)
+
+
+def _progress(high_idx: list[int]) -> list[float]:
+    """(i + 1) / n for step i of a subgoal of n steps, per run of equal subgoal indices."""
+    out, start = [], 0
+    for t in range(1, len(high_idx) + 1):
+        if t == len(high_idx) or high_idx[t] != high_idx[start]:
+            n = t - start
+            out += [(i + 1) / n for i in range(n)]
+            start = t
+    return out
+
+
+class TrajectoryDataset(Dataset):
+    """Expert demonstrations of a split: one item per (trial, annotation), T low actions plus ``<<stop>>``.
+
+    An item is a dict of:
+
+    - ``frames`` uint8 [T+1, 3, H, W] RGB, the observation before each step (only with ``frames=True``):
+      frame t is the first ``images`` entry with ``low_idx`` t, else ``raw_images/<t:09d>.jpg``;
+    - ``actions`` long [T+1], :data:`ACTION_VOCAB` indices, the last ``<<stop>>``;
+    - ``action_high`` long [T+1], the subgoal of each step (the stop is in the last subgoal);
+    - ``interact`` bool [T+1], whether the step is an interaction;
+    - ``masks`` bool [N_interact, H, W], the interaction masks in step order (only with ``masks=True``);
+    - ``classes`` long [T+1], :data:`CLASS_VOCAB` index of each step's target (the receptacle for
+      ``PutObject``, as in MOCA), 0 for navigation and stop;
+    - ``goal`` long [L], the task description's words then ``<<goal>>``;
+    - ``instructions``, one long tensor per step description, each ending with ``<<seg>>``, the last
+      with ``<<seg>>`` then ``<<stop>>``;
+    - ``subgoal_progress`` float [T+1], (i + 1) / n at step i of a subgoal of n steps, and
+      ``overall_progress`` float [T+1], (t + 1) / (T + 1) (the targets of MOCA's progress monitors);
+    - ``task_id``, ``task_type`` and ``path`` (the trial folder) as strings.
+
+    ``annotation`` is ``"all"`` (each annotation its own item) or the index of the one to use.
+    Test splits carry no expert actions, so they are refused.
+    """
+
+    def __init__(self, root: str | Path, split: str, vocab: Vocab, annotation: str | int = "all",
+                 frames: bool = True, masks: bool = True):
+        if split in TEST_SPLITS:
+            raise InvalidValueError(f"split {split!r} is a test split: it carries no expert actions to train on")
+        if annotation != "all" and (isinstance(annotation, bool) or not isinstance(annotation, int) or annotation < 0):
+            raise InvalidValueError(f"annotation must be 'all' or an annotation index >= 0, got {annotation!r}")
+        self.vocab, self.frames, self.masks = vocab, frames, masks
+        self.items: list[tuple[Path, int]] = []
+        for trial in trial_dirs(root, split):
+            n = len(_read_json(trial)["turk_annotations"]["anns"])
+            if annotation == "all":
+                self.items += [(trial, k) for k in range(n)]
+            elif annotation < n:
+                self.items.append((trial, annotation))
+            else:
+                raise InvalidValueError(f"trial {trial} has {n} annotations, so no annotation {annotation}")
+
+    def __len__(self) -> int:
+        return len(self.items)
+
+    def _words(self, tokens: list[str]) -> torch.Tensor:
+        """The word indices of ``tokens`` as a long tensor."""
+        return torch.tensor(self.vocab.encode(tokens), dtype=torch.long)
+
+    @staticmethod
+    def _mask(trial: Path, t: int, action: LowAction, shape: tuple[int, int]) -> np.ndarray:
+        """The decoded mask of interaction step ``t``; a step without one is an error naming it."""
+        if action.mask_runs is None:
+            raise InvalidValueError(f"{trial}: interaction step {t} ({action.action}) has no mask")
+        return action.mask(shape)
+
+    def __getitem__(self, i: int) -> dict:
+        trial, k = self.items[i]
+        raw = _read_json(trial)
+        traj = parse_traj(raw)
+        shape = tuple(raw.get("moca_sim", {}).get("frame_size", FRAME))
+        steps = raw["plan"]["low_actions"]
+        n_steps = len(steps) + 1
+        high = [a.high_idx for a in traj.low_actions]
+        high.append(high[-1] if high else 0)
+        interact = [a.action in INTERACTION for a in traj.low_actions] + [False]
+        targets = [s["api_action"].get("receptacleObjectId", s["api_action"].get("objectId")) for s in steps]
+        ann = traj.annotations[k]
+        descs = [tokenize(d) + [SEG] for d in ann["high_descs"]]
+        if descs:
+            descs[-1].append(STOP)
+        item = {
+            "actions": torch.tensor([_ACTION_INDEX[_ALFRED_TOKEN.get(a.action, a.action)] for a in traj.low_actions]
+                                    + [_ACTION_INDEX[STOP]], dtype=torch.long),
+            "action_high": torch.tensor(high, dtype=torch.long),
+            "interact": torch.tensor(interact, dtype=torch.bool),
+            "classes": torch.tensor([class_index(t) if hit else 0 for t, hit in zip(targets, interact)] + [0], dtype=torch.long),
+            "goal": self._words(tokenize(ann["task_desc"]) + [GOAL]),
+            "instructions": [self._words(d) for d in descs],
+            "subgoal_progress": torch.tensor(_progress(high), dtype=torch.float32),
+            "overall_progress": torch.arange(1, n_steps + 1, dtype=torch.float32) / n_steps,
+            "task_id": traj.task_id,
+            "task_type": traj.task_type,
+            "path": str(trial),
+        }
+        if self.masks:
+            masks = [self._mask(trial, t, a, shape) for t, a in enumerate(traj.low_actions) if interact[t]]
+            item["masks"] = torch.from_numpy(np.stack(masks)) if masks else torch.zeros((0, *shape), dtype=torch.bool)
+        if self.frames:
+            names = {}
+            for image in traj.images:
+                names.setdefault(image["low_idx"], image["image_name"])
+            frames = [_read_frame(trial / "raw_images" / names.get(t, f"{t:09d}.jpg")) for t in range(n_steps)]
+            item["frames"] = torch.from_numpy(np.stack(frames)).permute(0, 3, 1, 2).contiguous()
+        return item
+
+
+def collate(batch: list[dict]) -> dict:
+    """A batch of :class:`TrajectoryDataset` items: tensors zero-padded along time (0 is ``<<pad>>``).
+
+    Adds ``n_steps`` (T + 1 of each item) and ``goal_len``; ``masks``, ``instructions`` and the
+    string fields stay lists, one entry per item.
+    """
+    out = {}
+    for key, first in batch[0].items():
+        values = [item[key] for item in batch]
+        out[key] = pad_sequence(values, batch_first=True) if torch.is_tensor(first) and key not in _LIST_FIELDS else values
+    out["n_steps"] = torch.tensor([len(item["actions"]) for item in batch], dtype=torch.long)
+    out["goal_len"] = torch.tensor([len(item["goal"]) for item in batch], dtype=torch.long)
+    return out
+
+
+class FrameDataset(Dataset):
+    """Frames that have an instance mask, for training a mask generator: one item per frame.
+
+    An item is ``frame`` uint8 [3, H, W]; ``instances`` int32 [H, W], −1 for nothing, else an index
+    into the trial's ``scene.object_ids``; ``classes`` long [K], the :data:`CLASS_VOCAB` index of
+    each of those K objects; and ``path``, the frame's file.
+    """
+
+    def __init__(self, root: str | Path, split: str):
+        self.items = [(trial, png) for trial in trial_dirs(root, split)
+                      for png in sorted((trial / "instance_masks").glob("*.png"))]
+        if not self.items:
+            raise InvalidValueError(f"split {split!r} of {root} has no instance masks; regenerate the dataset "
+                                    "with instance masks enabled")
+
+    def __len__(self) -> int:
+        return len(self.items)
+
+    def __getitem__(self, i: int) -> dict:
+        trial, png = self.items[i]
+        frame_path = trial / "raw_images" / f"{png.stem}.jpg"
+        instances = cv2.imread(str(png), cv2.IMREAD_UNCHANGED)
+        if instances is None or instances.dtype != np.uint16 or instances.ndim != 2:
+            raise InvalidValueError(f"instance mask {png} is not a single-channel uint16 PNG")
+        object_ids = _read_json(trial)["scene"]["object_ids"]
+        return {
+            "frame": torch.from_numpy(_read_frame(frame_path)).permute(2, 0, 1).contiguous(),
+            "instances": torch.from_numpy(instances.astype(np.int32) - 1),
+            "classes": torch.tensor([class_index(oid) for oid in object_ids], dtype=torch.long),
+            "path": str(frame_path),
+        }

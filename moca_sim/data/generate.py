@@ -1,0 +1,207 @@
+"""Dataset generation: expert demonstrations with language, rendered into ALFRED's layout, resumably.
+
+Every trial is a pure function of (split, index) (:func:`splits.episode_seeds`), so any one can be
+regenerated alone and two runs give the same files. A trial is: sample an episode, let the
+expert solve it, replay it from its actions and masks in a fresh simulator while rendering
+(:func:`trajectory.record_trial`), annotate it, write it. A task the expert cannot solve, or a
+demonstration that does not replay, is discarded and counted, and the index draws its next
+task; nothing unverified is saved.
+
+Progress lives in ``<out>/progress.jsonl``, one line per finished index (saved, or failed with
+its error), appended only after the trial folder has been renamed into place. A run that is
+interrupted (a crash, Ctrl-C) and started again skips what is recorded there and yields the
+same dataset as an uninterrupted run.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+import traceback
+from collections import Counter, defaultdict
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+from moca_sim.data.splits import SPLITS, TEST_SPLITS, check_split, episode_seeds
+from moca_sim.errors import InvalidValueError
+
+#: How many tasks one index may draw before it is recorded as failed.
+MAX_DRAWS = 6
+
+
+@dataclass(frozen=True)
+class GenerationOptions:
+    """What every trial of a dataset is rendered with (fixed for the dataset's lifetime)."""
+
+    width: int = 300
+    height: int = 300
+    depth: bool = False
+    instance_masks: bool = False
+
+
+def trial_id(split: str, index: int) -> str:
+    return f"trial_{split}_{index:06d}"
+
+
+def generate_trial(out: Path, split: str, index: int, options: GenerationOptions) -> dict:
+    """Generate, verify and write trial ``index`` of ``split`` under ``out``; its progress record."""
+    from moca_sim.expert.planner import PlanningError, solve
+    from moca_sim.data.trajectory import ReplayError, record_trial, task_folder, write_trial
+    from moca_sim.language.annotate import annotate
+    from moca_sim.sim.simulator import SimConfig, Simulator
+    from moca_sim.tasks.episode import sample_episode
+
+    t0 = time.perf_counter()
+    room_type, scene_seed, trial_seed, style = episode_seeds(split, index)
+    config = SimConfig(width=options.width, height=options.height)
+    discarded = []
+    for draw in range(MAX_DRAWS):
+        episode = sample_episode(room_type, scene_seed, trial_seed * MAX_DRAWS + draw, style)
+        try:
+            with Simulator(config) as sim:
+                sim.reset(episode.spec, seed=episode.start_seed)
+                demo = solve(sim, episode.task)
+            annotations = annotate(episode.task, episode.spec, demo, seed=trial_seed)
+            meta = {"split": split, "index": index, "draw": draw}
+            trial = record_trial(episode, demo, annotations, trial_id(split, index), meta, config,
+                                 depth=options.depth, instances=options.instance_masks)
+        except (PlanningError, ReplayError) as e:
+            discarded.append({"task": asdict(episode.task), "reason": str(e)})
+            continue
+        rel = Path(split) / task_folder(episode.task, episode.spec.scene_id) / trial_id(split, index)
+        if split in TEST_SPLITS:  # agents see the scene and the language; the answers are kept apart
+            rel = Path(split) / trial_id(split, index)
+            write_trial(trial, out / "answers" / split / trial_id(split, index), frames=False)
+        write_trial(trial, out / rel, agent_view=split in TEST_SPLITS)
+        return {"split": split, "index": index, "status": "saved", "path": str(rel), "task_type": episode.task.task_type,
+                "room_type": room_type, "steps": len(demo.steps), "frames": len(trial.rgb), "discarded": discarded,
+                "seconds": round(time.perf_counter() - t0, 2)}
+    return {"split": split, "index": index, "status": "failed", "error": f"no task solved in {MAX_DRAWS} draws",
+            "discarded": discarded, "seconds": round(time.perf_counter() - t0, 2)}
+
+
+def _job(args: tuple) -> dict:
+    out, split, index, options = args
+    try:
+        return generate_trial(Path(out), split, index, options)
+    except Exception as e:  # an episode that errors is logged and skipped, the run goes on
+        return {"split": split, "index": index, "status": "error", "error": f"{type(e).__name__}: {e}",
+                "traceback": traceback.format_exc(), "discarded": []}
+
+
+def read_progress(out: Path) -> list[dict]:
+    """Every finished index's record (a torn last line from a crash is ignored)."""
+    path = Path(out) / "progress.jsonl"
+    records = []
+    if path.exists():
+        for line in path.read_text().splitlines():
+            try:
+                records.append(json.loads(line))
+            except json.JSONDecodeError:
+                continue
+    return records
+
+
+def _check_options(out: Path, options: GenerationOptions) -> None:
+    path = out / "generation.json"
+    if path.exists():
+        before = json.loads(path.read_text())
+        if before != asdict(options):
+            changed = {k: (before.get(k), v) for k, v in asdict(options).items() if before.get(k) != v}
+            raise InvalidValueError(f"{out} was generated with other options {changed} (was, now); "
+                                    "use a new --out folder or the same options")
+    else:
+        path.write_text(json.dumps(asdict(options), indent=1, sort_keys=True))
+
+
+def generate_dataset(out: str | Path, counts: dict[str, int], workers: int = 1,
+                     options: GenerationOptions | None = None, progress: bool = True) -> dict:
+    """Generate ``counts[split]`` trials of each split into ``out`` (resuming what is there); the summary."""
+    from tqdm import tqdm
+
+    options = options or GenerationOptions()
+    for split, n in counts.items():
+        check_split(split)
+        if isinstance(n, bool) or not isinstance(n, int) or n < 0:
+            raise InvalidValueError(f"the number of {split} trials must be a non-negative integer, got {n!r}")
+    if workers < 1:
+        raise InvalidValueError(f"--workers must be at least 1, got {workers}")
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    _check_options(out, options)
+    done = {(r["split"], r["index"]) for r in read_progress(out)}
+    jobs = [(str(out), s, i, options) for s in SPLITS for i in range(counts.get(s, 0)) if (s, i) not in done]
+    t0 = time.perf_counter()
+    frames = 0
+    with (out / "progress.jsonl").open("a") as log, tqdm(total=len(jobs), disable=not progress, desc="trials", unit="trial") as bar:
+        for record in _run(jobs, workers):
+            log.write(json.dumps(record, sort_keys=True) + "\n")
+            log.flush()
+            frames += record.get("frames", 0)
+            bar.update(1)
+            if record["status"] != "saved":
+                bar.write(f"{record['split']} {record['index']}: {record['status']}: {record.get('error')}")
+    seconds = time.perf_counter() - t0
+    summary = summarize(out, counts)
+    summary["this_run"] = {"trials": len(jobs), "seconds": round(seconds, 1), "workers": workers,
+                           "frames_per_second": round(frames / seconds, 2) if seconds > 0 and frames else 0.0}
+    (out / "summary.json").write_text(json.dumps(summary, indent=1, sort_keys=True))
+    _write_splits(out, counts)
+    return summary
+
+
+def _run(jobs: list[tuple], workers: int):
+    """Records of the jobs as they finish: in this process, or in ``workers`` spawned processes."""
+    if workers == 1 or len(jobs) <= 1:
+        for job in jobs:
+            yield _job(job)
+        return
+    import multiprocessing
+
+    with multiprocessing.get_context("spawn").Pool(workers) as pool:
+        yield from pool.imap_unordered(_job, jobs)
+
+
+def summarize(out: str | Path, counts: dict[str, int] | None = None) -> dict:
+    """Counts per split and task type, mean demonstration length and the expert's discard rate."""
+    records = [r for r in read_progress(out) if counts is None or r["index"] < counts.get(r["split"], 0)]
+    saved = [r for r in records if r["status"] == "saved"]
+    per_split: dict = defaultdict(Counter)
+    for r in saved:
+        per_split[r["split"]][r["task_type"]] += 1
+    discards = sum(len(r["discarded"]) for r in records)
+    tried = len(saved) + discards
+    return {
+        "saved": len(saved),
+        "failed": [f"{r['split']} {r['index']}: {r.get('error')}" for r in records if r["status"] != "saved"],
+        "per_split": {s: dict(sorted(c.items())) for s, c in sorted(per_split.items())},
+        "mean_low_actions": round(sum(r["steps"] for r in saved) / len(saved), 1) if saved else 0.0,
+        "expert_tasks_tried": tried,
+        "expert_discarded": discards,
+        "expert_discard_rate": round(discards / tried, 4) if tried else 0.0,
+        "discard_reasons": [d["reason"] for r in records for d in r["discarded"]],
+    }
+
+
+def _write_splits(out: Path, counts: dict[str, int]) -> None:
+    """ALFRED's splits file: each split's trials, one entry per annotation (``repeat_idx``)."""
+    by_split: dict = defaultdict(list)
+    for r in sorted(read_progress(out), key=lambda r: (r["split"], r["index"])):
+        if r["status"] == "saved" and r["index"] < counts.get(r["split"], 0):
+            by_split[r["split"]] += [{"task": r["path"].split("/", 1)[1], "repeat_idx": k} for k in range(3)]
+    (out / "splits.json").write_text(json.dumps(dict(sorted(by_split.items())), indent=1))
+
+
+def format_summary(summary: dict) -> str:
+    """A readable table of a summary."""
+    lines = [f"{'split':<14}{'trials':>7}  task types"]
+    for split, types in summary["per_split"].items():
+        lines.append(f"{split:<14}{sum(types.values()):>7}  " + ", ".join(f"{t} {n}" for t, n in types.items()))
+    lines.append(f"saved {summary['saved']}, mean {summary['mean_low_actions']} low-level actions; expert discarded "
+                 f"{summary['expert_discarded']} of {summary['expert_tasks_tried']} tasks ({100 * summary['expert_discard_rate']:.1f} %)")
+    run = summary.get("this_run")
+    if run:
+        lines.append(f"this run: {run['trials']} trials in {run['seconds']} s with {run['workers']} worker(s), "
+                     f"{run['frames_per_second']} frames/s")
+    lines += [f"failed: {f}" for f in summary["failed"]]
+    return "\n".join(lines)

@@ -1,0 +1,130 @@
+"""Dataset generation: ALFRED's files, verified demonstrations, splits, determinism and resuming."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+from moca_sim.data.generate import GenerationOptions, generate_dataset, read_progress
+from moca_sim.data.rle import decode_mask
+from moca_sim.errors import InvalidValueError, UnknownNameError
+
+REFERENCE = Path(__file__).parent / "alfred_traj_data_example.json"
+OPTIONS = GenerationOptions(width=128, height=128, instance_masks=True)
+COUNTS = {"train": 2, "valid_unseen": 1, "tests_seen": 1}
+
+
+def key_paths(node, prefix="", out=None) -> dict[str, set[str]]:
+    """Every key path of a JSON document (list items collapsed to ``[]``) and the types found there."""
+    out = {} if out is None else out
+    if isinstance(node, dict):
+        for key, value in node.items():
+            key_paths(value, f"{prefix}.{key}", out)
+    elif isinstance(node, list):
+        out.setdefault(prefix, set()).add("list")
+        for value in node:
+            key_paths(value, prefix + "[]", out)
+    else:
+        out.setdefault(prefix, set()).add(type(node).__name__)
+    return out
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("dataset")
+    summary = generate_dataset(out, COUNTS, options=OPTIONS, progress=False)
+    assert summary["saved"] == sum(COUNTS.values()), summary
+    return out
+
+
+def trials(root: Path, split: str) -> list[Path]:
+    return sorted(p.parent for p in (root / split).glob("**/traj_data.json"))
+
+
+def test_a_trial_has_every_key_path_of_the_alfred_example_with_its_types(dataset):
+    reference = key_paths(json.loads(REFERENCE.read_text()))
+    for trial in trials(dataset, "train"):
+        ours = key_paths(json.loads((trial / "traj_data.json").read_text()))
+        missing = {k for k in reference if k not in ours}
+        assert not missing, (trial, missing)
+        wrong = {k: (reference[k], ours[k]) for k in reference if not reference[k] & ours[k]}
+        assert not wrong, (trial, wrong)
+
+
+def test_the_layout_and_the_masks_are_alfreds(dataset):
+    trial = trials(dataset, "train")[0]
+    traj = json.loads((trial / "traj_data.json").read_text())
+    task_type, obj, mrecep, parent, scene = trial.parent.name.split("-")
+    assert task_type == traj["task_type"] and scene == traj["scene"]["floor_plan"]
+    low, ids = traj["plan"]["low_actions"], traj["scene"]["object_ids"]
+    assert len(traj["images"]) == len(low) + 1 == len(list((trial / "raw_images").iterdir()))
+    assert len(traj["turk_annotations"]["anns"]) == 3
+    assert all(len(a["high_descs"]) == len(traj["plan"]["high_pddl"]) for a in traj["turk_annotations"]["anns"])
+    interactions = [k for k, a in enumerate(low) if a["discrete_action"]["args"]]
+    assert interactions
+    for k in interactions:
+        api = low[k]["api_action"]
+        target = api.get("receptacleObjectId", api["objectId"])
+        seg = cv2.imread(str(trial / "instance_masks" / f"{k:09d}.png"), cv2.IMREAD_UNCHANGED).astype(np.int32) - 1
+        mask = decode_mask(low[k]["discrete_action"]["args"]["mask"], (128, 128))
+        assert np.array_equal(mask, seg == ids.index(target)), k  # the run-length mask is the target's instance mask
+
+
+def test_a_saved_trial_replays_to_its_goal_from_its_file_alone_in_a_fresh_process(dataset):
+    trial = trials(dataset, "valid_unseen")[0]
+    result = subprocess.run([sys.executable, "-m", "moca_sim.cli", "replay", "--trial", str(trial)], capture_output=True, text=True)
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert "goal satisfied" in result.stdout
+
+
+def test_splits_keep_unseen_rooms_apart_and_tests_carry_only_what_an_agent_sees(dataset):
+    def scene(trial):
+        return json.loads((trial / "traj_data.json").read_text())["scene"]
+
+    seen = {scene(t)["floor_plan"] for t in trials(dataset, "train")}
+    unseen = [scene(t) for t in trials(dataset, "valid_unseen")]
+    assert all(s["style_split"] == "unseen" and s["floor_plan"] not in seen for s in unseen)
+    test = json.loads((trials(dataset, "tests_seen")[0] / "traj_data.json").read_text())
+    assert "plan" not in test and "pddl_params" not in test and "task_type" not in test
+    assert test["turk_annotations"]["anns"] and test["scene"]["spec"]
+    answers = trials(dataset / "answers", "tests_seen")
+    assert len(answers) == 1 and "plan" in json.loads((answers[0] / "traj_data.json").read_text())
+    splits = json.loads((dataset / "splits.json").read_text())
+    assert {k: len(v) // 3 for k, v in splits.items()} == COUNTS
+
+
+def test_an_interrupted_run_resumes_to_the_same_files_as_an_uninterrupted_one(dataset, tmp_path):
+    generate_dataset(tmp_path, {"train": 1}, options=OPTIONS, progress=False)  # stopped after one trial
+    stale = tmp_path / "train" / "x" / "trial_train_000001.partial"  # a trial half-written when it crashed
+    stale.mkdir(parents=True)
+    generate_dataset(tmp_path, {"train": 2}, options=OPTIONS, progress=False)
+    assert [r["index"] for r in read_progress(tmp_path)] == [0, 1]
+    ours, theirs = trials(tmp_path, "train"), trials(dataset, "train")
+    assert [t.relative_to(tmp_path) for t in ours] == [t.relative_to(dataset) for t in theirs]
+    for a, b in zip(ours, theirs):
+        for name in ("traj_data.json", "raw_images/000000000.jpg", "instance_masks/000000003.png"):
+            assert (a / name).read_bytes() == (b / name).read_bytes(), (a, name)
+
+
+def test_bad_requests_are_clear_errors(dataset, tmp_path):
+    with pytest.raises(UnknownNameError, match="valid_seen"):
+        generate_dataset(tmp_path, {"validation": 1}, progress=False)
+    with pytest.raises(InvalidValueError, match="other options"):
+        generate_dataset(dataset, COUNTS, options=GenerationOptions(width=64, height=64), progress=False)
+    with pytest.raises(InvalidValueError, match="non-negative"):
+        generate_dataset(tmp_path, {"train": -1}, progress=False)
+
+
+def test_generated_trials_load_as_training_examples(dataset):
+    from moca_sim.data.datasets import ACTION_VOCAB, TrajectoryDataset, build_language_vocab
+
+    data = TrajectoryDataset(dataset, "train", build_language_vocab(dataset))
+    assert len(data) == 2 * 3  # one example per annotation
+    item = data[0]
+    assert item["frames"].shape[1:] == (3, 128, 128)
+    assert item["frames"].shape[0] == item["actions"].shape[0]
+    assert ACTION_VOCAB[int(item["actions"][-1])] == "<<stop>>"
