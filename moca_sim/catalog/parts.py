@@ -80,6 +80,12 @@ class Surface:
     enclosed: bool = False
     bar: bool = False
 
+    def takes(self, size: Vec3) -> bool:
+        """Whether an object of ``size`` (w, d, h) can be put here: it fits under the clearance and,
+        inside an enclosed surface, within its extent (on an open one it may overhang: a pan on a burner)."""
+        w, d, h = size
+        return h <= self.clearance and not (self.enclosed and (w / 2 > self.half[0] + 0.01 or d / 2 > self.half[1] + 0.01))
+
 
 @dataclass(frozen=True)
 class Link:

@@ -65,7 +65,9 @@ def trial_dirs(root: str | Path, split: str) -> list[Path]:
     if not (root / split).is_dir():
         present = [s for s in SPLITS if (root / s).is_dir()]
         raise InvalidValueError(f"dataset {root} has no split {split!r}; splits present: {', '.join(present) or 'none'}")
-    return sorted(p.parent for p in (root / split).glob("*/trial_*/traj_data.json"))
+    # <split>/<task folder>/trial_*/ (test splits: <split>/trial_*/, no task folder to give the task away)
+    found = [*(root / split).glob("*/trial_*/traj_data.json"), *(root / split).glob("trial_*/traj_data.json")]
+    return sorted(p.parent for p in found)
 
 
 def _read_json(trial: Path) -> dict:

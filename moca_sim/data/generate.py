@@ -16,6 +16,7 @@ same dataset as an uninterrupted run.
 from __future__ import annotations
 
 import json
+import shutil
 import time
 import traceback
 from collections import Counter, defaultdict
@@ -129,6 +130,8 @@ def generate_dataset(out: str | Path, counts: dict[str, int], workers: int = 1,
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     _check_options(out, options)
+    for partial in sorted(out.glob("**/*.partial")):  # trials half-written when a run was killed
+        shutil.rmtree(partial)
     done = {(r["split"], r["index"]) for r in read_progress(out)}
     jobs = [(str(out), s, i, options) for s in SPLITS for i in range(counts.get(s, 0)) if (s, i) not in done]
     t0 = time.perf_counter()

@@ -32,7 +32,7 @@ from moca_sim.data.rle import decode_mask, mask_bbox
 from moca_sim.errors import InvalidValueError, MocaSimError
 from moca_sim.expert.planner import Demonstration
 from moca_sim.scene.spec import SceneSpec
-from moca_sim.sim.agent import HORIZON_STEP, ROTATE, STEP, AgentPose
+from moca_sim.sim.agent import STEP, AgentPose
 from moca_sim.sim.simulator import SimConfig, Simulator
 from moca_sim.tasks.episode import Episode
 from moca_sim.tasks.goals import GoalProgress, goal_conditions
@@ -200,12 +200,7 @@ def _pose_before(demo: Demonstration, k: int) -> AgentPose:
     for step in demo.steps:
         if step.high_idx >= k:
             break
-        if step.action == "MoveAhead":
-            pose = AgentPose(pose.ahead(), pose.rotation, pose.horizon)
-        elif step.action in ("RotateLeft", "RotateRight"):
-            pose = pose.turned(-ROTATE if step.action == "RotateLeft" else ROTATE)
-        elif step.action in ("LookUp", "LookDown"):
-            pose = pose.tilted(-HORIZON_STEP if step.action == "LookUp" else HORIZON_STEP)
+        pose = pose.after(step.action)
     return pose
 
 

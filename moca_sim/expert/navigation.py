@@ -12,15 +12,9 @@ from collections import deque
 import numpy as np
 
 from moca_sim.scene.navgrid import NavGrid
-from moca_sim.sim.agent import ROTATE, AgentPose
+from moca_sim.sim.agent import AgentPose
 
 _MOVES = ("MoveAhead", "RotateLeft", "RotateRight")
-
-
-def _next(pose: AgentPose, action: str) -> AgentPose:
-    if action == "MoveAhead":
-        return AgentPose(pose.ahead(), pose.rotation, pose.horizon)
-    return pose.turned(-ROTATE if action == "RotateLeft" else ROTATE)
 
 
 def shortest_actions(grid: NavGrid, start: AgentPose, goal: AgentPose) -> list[str] | None:
@@ -39,7 +33,7 @@ def shortest_actions(grid: NavGrid, start: AgentPose, goal: AgentPose) -> list[s
                 pose = prev
             return path[::-1]
         for action in _MOVES:
-            nxt = _next(pose, action)
+            nxt = pose.after(action)
             if nxt.cell in grid and key(nxt) not in back:
                 back[key(nxt)] = (pose, action)
                 queue.append(nxt)

@@ -20,7 +20,7 @@ from moca_sim.data.rle import decode_mask, encode_mask
 from moca_sim.errors import MocaSimError
 from moca_sim.expert.navigation import facing, shortest_actions
 from moca_sim.sim.agent import HORIZON_MAX, HORIZON_MIN, HORIZON_STEP, AgentPose
-from moca_sim.sim.simulator import Simulator
+from moca_sim.sim.simulator import PROBE_SCALE, Simulator
 from moca_sim.tasks.goals import GoalProgress, goal_conditions
 from moca_sim.tasks.types import Task
 
@@ -226,7 +226,7 @@ def interaction_pose(sim: Simulator, object_id: str, candidates: int = 16) -> Ag
         rotation = facing(cell, sim.grid.step, centre[:2])
         for horizon in _horizons_towards(sim, cell, centre):
             pose = AgentPose(cell, rotation, horizon)
-            pixels = int((sim.segmentation_from(pose) == k).sum())
+            pixels = int((sim.segmentation_from(pose) == k).sum()) * PROBE_SCALE**2
             score = (pixels, -reach[i], -abs(horizon - 30))
             if best is None or score > best[0]:
                 best = (score, pose)
@@ -256,15 +256,28 @@ def _best_horizon(sim: Simulator, object_id: str) -> int:
     return max(scores)[2]
 
 
+def _walk(sim: Simulator, actions: list[str], k: int, steps: list[Step]) -> None:
+    """Take navigation actions for subgoal ``k``, recording them; a failed one is a planning error."""
+    for action in actions:
+        ev = sim.step(action)
+        if not ev.last_action_success:
+            raise PlanningError(f"subgoal {k}: {action} failed: {ev.error_message}")
+        steps.append(Step(action, k))
+
+
 def _interact(sim: Simulator, action: str, target: str, k: int, steps: list[Step]) -> None:
-    """Tilt to see the target if need be, then act on it by its ground-truth mask, recording both."""
+    """Bring the target into view if need be, then act on it by its ground-truth mask, recording both.
+
+    Too little of it in view: tilt to the horizon that shows it best; still too little (what was
+    in a drawer, now open, hides behind its front from here), walk to its best interaction pose.
+    """
     idx = sim.built.instance_index(target)
-    if (sim.instance_segmentation() == idx).sum() < 4 * sim.config.min_visible_pixels:
+    enough = 4 * sim.config.min_visible_pixels
+    if (sim.instance_segmentation() == idx).sum() < enough:
         best = _best_horizon(sim, target)
-        while sim.pose.horizon != best:
-            tilt = "LookDown" if best > sim.pose.horizon else "LookUp"
-            sim.step(tilt)
-            steps.append(Step(tilt, k))
+        _walk(sim, ["LookDown" if best > sim.pose.horizon else "LookUp"] * (abs(best - sim.pose.horizon) // HORIZON_STEP), k, steps)
+    if (sim.instance_segmentation() == idx).sum() < enough:
+        _walk(sim, _goto(sim, target), k, steps)
     mask = sim.instance_segmentation() == idx
     if not mask.any():
         raise PlanningError(f"subgoal {k} {action} {target}: the target cannot be seen from {sim.pose}")
@@ -279,11 +292,7 @@ def _carry_out(sim: Simulator, subgoals: list[Subgoal]) -> list[Step]:
     steps: list[Step] = []
     for k, sub in enumerate(subgoals):
         if sub.action == "GotoLocation":
-            for action in _goto(sim, sub.object_id):
-                ev = sim.step(action)
-                if not ev.last_action_success:
-                    raise PlanningError(f"subgoal {k} {sub.action} {sub.object_id}: {action} failed: {ev.error_message}")
-                steps.append(Step(action, k))
+            _walk(sim, _goto(sim, sub.object_id), k, steps)
         for action, target in sub.ops:
             _interact(sim, action, target, k, steps)
     return steps
@@ -308,7 +317,8 @@ def solve(sim: Simulator, task: Task, attempts: int = ATTEMPTS) -> Demonstration
             sim.reset(spec, pose=start)
         try:
             subgoals = plan_subgoals(sim, task, attempt)
-            steps = _carry_out(sim, subgoals)
+            with sim.without_frames():
+                steps = _carry_out(sim, subgoals)
         except PlanningError as e:
             error = e
             continue

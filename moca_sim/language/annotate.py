@@ -30,21 +30,10 @@ from moca_sim.language.templates import (
     preposition,
     sentence,
 )
-from moca_sim.sim.agent import HORIZON_STEP, ROTATE, STEP, AgentPose
+from moca_sim.sim.agent import ROTATE, STEP, AgentPose
 
 _TURN_NAMES = {0: None, 90: "right", 180: "around", 270: "left"}
 _MOTION = {"RotateLeft": -ROTATE, "RotateRight": ROTATE}
-
-
-def _after(pose: AgentPose, action: str) -> AgentPose:
-    """The pose after one low-level action (navigation always succeeds in a demonstration; interactions do not move)."""
-    if action == "MoveAhead":
-        return AgentPose(pose.ahead(), pose.rotation, pose.horizon)
-    if action in _MOTION:
-        return pose.turned(_MOTION[action])
-    if action in ("LookUp", "LookDown"):
-        return pose.tilted(HORIZON_STEP if action == "LookDown" else -HORIZON_STEP)
-    return pose
 
 
 def _trace(demo) -> tuple[list[list[str]], list[list[AgentPose]]]:
@@ -56,7 +45,7 @@ def _trace(demo) -> tuple[list[list[str]], list[list[AgentPose]]]:
     for acts in actions:
         path = [pose]
         for action in acts:
-            pose = _after(pose, action)
+            pose = pose.after(action)
             path.append(pose)
         poses.append(path)
     return actions, poses

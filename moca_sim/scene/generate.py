@@ -333,7 +333,9 @@ class RoomBuilder:
         hx, hy = s.half[0] - w / 2 - side_margin, max(0.0, s.half[1] - d / 2)
         for _ in range(12):
             lx = float(self.rng.uniform(-hx, hx))
-            ly = -hy if back else (0.0 if hanging else float(self.rng.uniform(-hy, hy)))
+            # in a cabinet, drawer or fridge, things stand in its front half, where an agent that
+            # opens it can see them from eye height (at the back of a low shelf they would be hidden)
+            ly = -hy if back else (0.0 if hanging else float(self.rng.uniform(0.0 if s.enclosed else -hy, hy)))
             rect = Rect(lx - w / 2, ly - d / 2, lx + w / 2, ly + d / 2)
             if any(rect.overlaps(t, 0.01) for t in placed.taken):
                 continue

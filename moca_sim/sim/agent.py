@@ -53,6 +53,17 @@ class AgentPose:
     def tilted(self, degrees: int) -> AgentPose:
         return AgentPose(self.cell, self.rotation, self.horizon + degrees)
 
+    def after(self, action: str) -> AgentPose:
+        """The pose a navigation action leads to if it succeeds (any other action leaves it as it is;
+        the horizon is not clamped: the simulator refuses a tilt past its limits)."""
+        if action == "MoveAhead":
+            return AgentPose(self.ahead(), self.rotation, self.horizon)
+        if action in ("RotateLeft", "RotateRight"):
+            return self.turned(-ROTATE if action == "RotateLeft" else ROTATE)
+        if action in ("LookUp", "LookDown"):
+            return self.tilted(-HORIZON_STEP if action == "LookUp" else HORIZON_STEP)
+        return self
+
     def view(self, eye_height: float = EYE_HEIGHT) -> View:
         """The egocentric camera's viewpoint."""
         x, y = self.position

@@ -175,8 +175,7 @@ def _free_spot(sim: Simulator, receptacle: str, held: str):
         for info, center, xmat in frames:
             s = info.surface
             base = np.arctan2(xmat[1, 0], xmat[0, 0])
-            # inside a cabinet it must fit; on an open surface it may overhang (a pan on a burner)
-            if h > s.clearance or (s.enclosed and (w / 2 > s.half[0] + 0.01 or d / 2 > s.half[1] + 0.01)):
+            if not s.takes((w, d, h)):
                 continue
             hx, hy = max(0.0, s.half[0] - w / 2), max(0.0, s.half[1] - d / 2)
             for k in range(32):

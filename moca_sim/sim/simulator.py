@@ -9,6 +9,7 @@ current state are computed only when asked for (``depth()``, ``instance_segmenta
 
 from __future__ import annotations
 
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import mujoco
@@ -23,13 +24,15 @@ from moca_sim.scene.settle import settle
 from moca_sim.scene.spec import SceneSpec
 from moca_sim.sim import effects
 from moca_sim.sim.actions import INTERACTION, STOP, canonical_action
-from moca_sim.sim.agent import AGENT_RADIUS, EYE_HEIGHT, HORIZON_MAX, HORIZON_MIN, HORIZON_STEP, ROTATE, AgentPose
+from moca_sim.sim.agent import AGENT_RADIUS, EYE_HEIGHT, HORIZON_MAX, HORIZON_MIN, HORIZON_STEP, AgentPose
 from moca_sim.sim.interaction import applies, check_mask, select_by_mask
 from moca_sim.sim.render import SceneRenderer
 from moca_sim.sim.states import StateTable
 
 _SETTINGS = alfred_tables()["simulator_settings"]
 AGENT_BODY = "agent"
+#: How much smaller than the frame :meth:`Simulator.segmentation_from` renders (per side).
+PROBE_SCALE = 2
 
 
 class EpisodeFinishedError(MocaSimError, RuntimeError):
@@ -50,9 +53,9 @@ class SimConfig:
 
 @dataclass(frozen=True)
 class Event:
-    """What one step returns."""
+    """What one step returns (``rgb`` is None inside :meth:`Simulator.without_frames`)."""
 
-    rgb: np.ndarray
+    rgb: np.ndarray | None
     last_action: str
     last_action_success: bool
     error_message: str
@@ -68,6 +71,8 @@ class Simulator:
         self.config = config or SimConfig()
         self.built: BuiltScene | None = None
         self.renderer: SceneRenderer | None = None
+        self._probe: SceneRenderer | None = None  # half-size, for segmentation_from
+        self._frames = True
 
     # --- lifecycle -------------------------------------------------------------------------
     def __enter__(self) -> Simulator:
@@ -77,10 +82,11 @@ class Simulator:
         self.close()
 
     def close(self) -> None:
-        """Release the renderer."""
-        if self.renderer is not None:
-            self.renderer.close()
-            self.renderer = None
+        """Release the renderers."""
+        for renderer in (self.renderer, self._probe):
+            if renderer is not None:
+                renderer.close()
+        self.renderer = self._probe = None
 
     def reset(self, spec: SceneSpec, pose: AgentPose | None = None, seed: int = 0) -> Event:
         """Build ``spec``, settle it and stand the agent at ``pose`` (or a seeded grid cell)."""
@@ -147,15 +153,18 @@ class Simulator:
         self._place_agent()
 
     def segmentation_from(self, pose: AgentPose) -> np.ndarray:
-        """The instance segmentation the agent would see from ``pose`` (for experts: the agent
-        stays where it is, no frame is returned, nothing else changes)."""
-        here, cache = self.pose, self._cache
-        self.pose, self._cache = pose, {}
+        """The instance segmentation the agent would see from ``pose``, at half the frame size (for
+        experts scoring candidate poses: the agent stays where it is, nothing else changes; a pixel
+        here stands for :data:`PROBE_SCALE` ² pixels of the frame)."""
+        if self._probe is None:
+            self._probe = SceneRenderer(self.built, self.config.width // PROBE_SCALE, self.config.height // PROBE_SCALE)
+        here = self.pose
+        self.pose = pose
         self._place_agent()
         try:
-            return self.instance_segmentation()
+            return self._probe.instances(self.data, pose.view(self.config.eye_height))
         finally:
-            self.pose, self._cache = here, cache
+            self.pose = here
             self._place_agent()
 
     def teleport(self, pose: AgentPose) -> Event:
@@ -228,7 +237,7 @@ class Simulator:
     def _navigate(self, action: str) -> tuple[bool, str]:
         pose = self.pose
         if action == "MoveAhead":
-            target = AgentPose(pose.ahead(), pose.rotation, pose.horizon)
+            target = pose.after(action)
             if target.cell not in self.grid:
                 return False, "MoveAhead blocked: no floor to stand on there"
             blocker = self._blocked_at(target)
@@ -236,7 +245,7 @@ class Simulator:
                 return False, f"MoveAhead blocked by {blocker}"
             self.pose = target
         elif action in ("RotateLeft", "RotateRight"):
-            self.pose = pose.turned(-ROTATE if action == "RotateLeft" else ROTATE)
+            self.pose = pose.after(action)
         else:
             horizon = pose.horizon + (HORIZON_STEP if action == "LookDown" else -HORIZON_STEP)
             if not HORIZON_MIN <= horizon <= HORIZON_MAX:
@@ -318,7 +327,17 @@ class Simulator:
         return self._cache["distances"]
 
     def _event(self, action: str, ok: bool, err: str, target: str | None = None) -> Event:
-        return Event(self.rgb(), action, ok, err, self.pose, target)
+        return Event(self.rgb() if self._frames else None, action, ok, err, self.pose, target)
+
+    @contextmanager
+    def without_frames(self):
+        """Steps inside this block return no RGB frame (for experts that plan on masks and
+        metadata: a frame costs a render). ``rgb()`` still renders on request."""
+        before, self._frames = self._frames, False
+        try:
+            yield self
+        finally:
+            self._frames = before
 
 
 def _add_agent_body(mj: mujoco.MjSpec) -> None:

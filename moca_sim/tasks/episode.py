@@ -3,7 +3,8 @@
 :func:`sample_episode` draws a task valid in a room type (:func:`sampler.sample_task`), asks the
 generator for the scene's floor plan populated with what the task needs (1–4 copies of the
 object, at least 2 for pick_two; a knife; the movable receptacle), and draws the agent's start.
-A draw whose scene lacks a fixture the task names (a floor plan without a desk lamp, say) is
+A draw whose scene lacks a fixture the task names (a floor plan without a desk lamp, say), or
+whose receptacles cannot physically take its object (a cloth larger than the sink basin), is
 drawn again from the next sub-seed, so an episode is still a pure function of its inputs.
 """
 
@@ -49,8 +50,35 @@ def sample_episode(room_type: str, scene_seed: int, trial_seed: int, style_split
             spec = generate_scene(room_type, scene_seed, style_split, require=need, objects_seed=int(rng.integers(2**31)))
         except InvalidValueError:  # this floor plan cannot hold that many copies: draw another task
             continue
-        if scene_supports(task, spec):
+        if scene_supports(task, spec) and receptacles_take(task, spec):
             return Episode(task.check(room_type), spec, int(rng.integers(2**31)))
     raise InvalidValueError(f"no {task_type or 'task'} fits floor plan {room_type} {scene_seed} ({style_split}) "
                             f"in {MAX_DRAWS} draws")
 
+
+
+#: The fixture each treatment puts the object in.
+_TREATED_IN = {"pick_clean_then_place_in_recep": "SinkBasin", "pick_heat_then_place_in_recep": "Microwave",
+               "pick_cool_then_place_in_recep": "Fridge"}
+
+
+def receptacles_take(task: Task, spec: SceneSpec) -> bool:
+    """Whether every copy of the task's object fits some instance of each receptacle it must go in
+    (the final one, the treatment's, the movable one), and the movable receptacle its final one."""
+    from moca_sim.catalog.shapes.registry import make_shape
+
+    def surfaces(inst):
+        shape = make_shape(inst.object_type, inst.size, inst.shape_seed)
+        return [*shape.surfaces, *(s for link in shape.links for s in link.surfaces)]
+
+    def fits(things, receptacle: str) -> bool:
+        holders = [i for i in spec.instances if i.object_type == receptacle]
+        return all(any(s.takes(t.size) for h in holders for s in surfaces(h)) for t in things)
+
+    objects = [i for i in spec.objects if i.object_type == task.object_target]
+    chain = [_TREATED_IN.get(task.task_type), task.mrecep_target or task.parent_target]
+    if not all(fits(objects, r) for r in chain if r):
+        return False
+    if task.mrecep_target:
+        return fits([i for i in spec.objects if i.object_type == task.mrecep_target], task.parent_target)
+    return True

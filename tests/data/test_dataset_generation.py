@@ -97,14 +97,25 @@ def test_splits_keep_unseen_rooms_apart_and_tests_carry_only_what_an_agent_sees(
     assert {k: len(v) // 3 for k, v in splits.items()} == COUNTS
 
 
-def test_an_interrupted_run_resumes_to_the_same_files_as_an_uninterrupted_one(dataset, tmp_path):
-    generate_dataset(tmp_path, {"train": 1}, options=OPTIONS, progress=False)  # stopped after one trial
-    stale = tmp_path / "train" / "x" / "trial_train_000001.partial"  # a trial half-written when it crashed
-    stale.mkdir(parents=True)
+def test_a_killed_run_resumes_to_the_same_files_as_an_uninterrupted_one(dataset, tmp_path):
+    import signal
+    import time
+
+    command = [sys.executable, "-m", "moca_sim.cli", "generate", "--out", str(tmp_path), "--train", "2", "--size", "128",
+               "--instance-masks", "--quiet"]
+    run = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    progress = tmp_path / "progress.jsonl"
+    deadline = time.time() + 300
+    while run.poll() is None and not (progress.exists() and progress.read_text().strip()) and time.time() < deadline:
+        time.sleep(0.2)
+    run.send_signal(signal.SIGKILL)  # after its first trial, during its second
+    run.wait()
+    assert len(read_progress(tmp_path)) == 1
     generate_dataset(tmp_path, {"train": 2}, options=OPTIONS, progress=False)
     assert [r["index"] for r in read_progress(tmp_path)] == [0, 1]
     ours, theirs = trials(tmp_path, "train"), trials(dataset, "train")
     assert [t.relative_to(tmp_path) for t in ours] == [t.relative_to(dataset) for t in theirs]
+    assert not list(tmp_path.glob("**/*.partial"))
     for a, b in zip(ours, theirs):
         for name in ("traj_data.json", "raw_images/000000000.jpg", "instance_masks/000000003.png"):
             assert (a / name).read_bytes() == (b / name).read_bytes(), (a, name)

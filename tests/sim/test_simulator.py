@@ -39,8 +39,10 @@ def loose(spec, types: tuple[str, ...]) -> str | None:
     """An object of one of ``types`` that lies in the open (not shut in a fridge, cabinet or drawer)."""
     from moca_sim.catalog import get_class
 
-    return next((o.object_id for o in spec.objects
-                 if o.object_type in types and not get_class(spec.instance(o.parent).object_type).openable), None)
+    def shut_in(oid: str | None) -> bool:
+        return oid is not None and (get_class(spec.instance(oid).object_type).openable or shut_in(spec.instance(oid).parent))
+
+    return next((o.object_id for o in spec.objects if o.object_type in types and not shut_in(o.parent)), None)
 
 
 def test_navigation_moves_on_the_grid_and_keeps_limits(sim):
@@ -102,6 +104,35 @@ def test_fridge_open_put_close_cools(sim, kitchen):
     assert fridge in sim.metadata()["objects"][sim.built.instance_index(obj)]["parentReceptacles"]
     assert sim.step("CloseObject", object_id=fridge).last_action_success
     assert obj in sim.states.cooled and sim.states[obj].temperature == "Cold"
+
+
+def test_what_lies_in_a_picked_up_receptacle_comes_along():
+    from moca_sim.tasks.episode import sample_episode
+
+    episodes = (sample_episode("Kitchen", 1, k, task_type="pick_and_place_with_movable_recep") for k in range(40))
+    episode = next(e for e in episodes if e.task.mrecep_target in ("Plate", "Bowl", "Pot", "Pan")
+                   and loose(e.spec, (e.task.mrecep_target,)) and loose(e.spec, (e.task.object_target,)))
+    spec, task = episode.spec, episode.task
+    with Simulator(SimConfig(width=64, height=64)) as s:
+        s.reset(spec)
+        obj, holder = loose(spec, (task.object_target,)), loose(spec, (task.mrecep_target,))
+        face(s, obj)
+        assert s.step("PickupObject", object_id=obj).last_action_success
+        face(s, holder)
+        assert s.step("PutObject", object_id=holder).last_action_success
+        row = {o["objectId"]: o for o in s.metadata()["objects"]}
+        assert holder in row[obj]["parentReceptacles"]
+        assert s.step("PickupObject", object_id=holder).last_action_success
+        before = row[obj]["position"]
+        s.step("RotateLeft")
+        s.step("RotateLeft")
+        after = {o["objectId"]: o for o in s.metadata()["objects"]}[obj]["position"]
+        assert abs(after["x"] - before["x"]) + abs(after["y"] - before["y"]) > 0.3  # it rode along
+        parent = loose(spec, (task.parent_target,)) or first(spec, task.parent_target)
+        face(s, parent)
+        assert s.step("PutObject", object_id=parent).last_action_success
+        row = {o["objectId"]: o for o in s.metadata()["objects"]}
+        assert holder in row[obj]["parentReceptacles"] and parent in row[holder]["parentReceptacles"]
 
 
 def test_held_object_follows_the_agent(sim, kitchen):
@@ -178,7 +209,7 @@ def test_microwave_heats_what_is_inside(kitchen):
     with Simulator(SimConfig(width=64, height=64)) as s:
         s.reset(kitchen)
         micro = first(kitchen, "Microwave")
-        food = loose(kitchen, ("Apple", "Potato", "Tomato", "Egg", "Bread"))
+        food = loose(kitchen, ("Apple", "Potato", "Tomato", "Egg"))
         face(s, food)
         assert s.step("PickupObject", object_id=food).last_action_success
         face(s, micro)

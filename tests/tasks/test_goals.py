@@ -107,9 +107,13 @@ def test_goal_conditions_in_the_simulator():
     from moca_sim.scene import generate_scene
     from moca_sim.sim.simulator import SimConfig, Simulator
 
-    spec = generate_scene("Kitchen", 0)
+    spec = generate_scene("Kitchen", 0, require={"Apple": 4})
+
+    def shut_in(oid):
+        return oid is not None and (get_class(spec.instance(oid).object_type).openable or shut_in(spec.instance(oid).parent))
+
     fridge = next(i for i in spec.fixtures if i.object_type == "Fridge")
-    food = next(o for o in spec.objects if o.object_type == "Apple" and not get_class(spec.instance(o.parent).object_type).openable)
+    food = next(o for o in spec.objects if o.object_type == "Apple" and not shut_in(o.parent))
     task = Task("pick_and_place_simple", "Apple", "Fridge").check("Kitchen")
     with Simulator(SimConfig(width=64, height=64)) as sim:
         sim.reset(spec)
