@@ -28,7 +28,11 @@ KNIVES = ("Knife", "ButterKnife")
 
 
 class PlanningError(MocaSimError, RuntimeError):
-    """The expert found no way to do a task in this scene."""
+    """The expert found no way to do a task in this scene; ``culprit`` is the instance it failed on, if one."""
+
+    def __init__(self, message: str, culprit: str | None = None):
+        super().__init__(message)
+        self.culprit = culprit
 
 
 @dataclass(frozen=True)
@@ -70,10 +74,11 @@ class Demonstration:
 
 
 class _Planner:
-    """Writes one task as subgoals in a freshly reset scene; ``attempt`` > 0 draws other instances."""
+    """Writes one task as subgoals in a freshly reset scene; ``attempt`` > 0 draws other instances,
+    those in ``avoid`` (that earlier attempts failed on: a full counter, say) last."""
 
-    def __init__(self, sim: Simulator, attempt: int):
-        self.sim, self.attempt = sim, attempt
+    def __init__(self, sim: Simulator, attempt: int, avoid: frozenset[str] = frozenset()):
+        self.sim, self.attempt, self.avoid = sim, attempt, avoid
         self.rng = np.random.default_rng([attempt, 7])
 
     def instances(self, object_type: str) -> list[str]:
@@ -86,7 +91,7 @@ class _Planner:
         ids = [i.object_id for i in found]
         if self.attempt and len(ids) > 1:
             ids = [ids[int(k)] for k in self.rng.permutation(len(ids))]
-        return ids
+        return sorted(ids, key=lambda oid: oid in self.avoid)
 
     def one(self, object_type: str) -> str:
         found = self.instances(object_type)
@@ -182,10 +187,10 @@ class _Planner:
         return plan
 
 
-def plan_subgoals(sim: Simulator, task: Task, attempt: int = 0) -> list[Subgoal]:
+def plan_subgoals(sim: Simulator, task: Task, attempt: int = 0, avoid: frozenset[str] = frozenset()) -> list[Subgoal]:
     """ALFRED's high-level plan for ``task`` in the simulator's current scene (before slicing);
-    ``attempt`` > 0 chooses other instances of the classes involved."""
-    return _Planner(sim, attempt).plan(task)
+    ``attempt`` > 0 chooses other instances of the classes involved, those in ``avoid`` last."""
+    return _Planner(sim, attempt, avoid).plan(task)
 
 
 def _horizons_towards(sim: Simulator, cell: tuple[int, int], point: np.ndarray) -> list[int]:
@@ -218,7 +223,7 @@ def interaction_pose(sim: Simulator, object_id: str, candidates: int = 16) -> Ag
     spread = near[candidates // 2::max(1, (len(near) - candidates // 2) // (candidates - candidates // 2))]
     order = near[:candidates // 2] + spread[:candidates - candidates // 2]
     if not order:
-        raise PlanningError(f"no grid cell within reach of {object_id}")
+        raise PlanningError(f"no grid cell within reach of {object_id}", object_id)
     centre = (lo[k] + hi[k]) / 2
     best = None
     for i in order:
@@ -231,7 +236,7 @@ def interaction_pose(sim: Simulator, object_id: str, candidates: int = 16) -> Ag
             if best is None or score > best[0]:
                 best = (score, pose)
     if best[0][0] < sim.config.min_visible_pixels:
-        raise PlanningError(f"{object_id} cannot be seen from any grid cell within reach")
+        raise PlanningError(f"{object_id} cannot be seen from any grid cell within reach", object_id)
     return best[1]
 
 
@@ -240,7 +245,7 @@ def _goto(sim: Simulator, object_id: str) -> list[str]:
     goal = interaction_pose(sim, object_id)
     path = shortest_actions(sim.grid, sim.pose, goal)
     if path is None:
-        raise PlanningError(f"no path to {object_id}")
+        raise PlanningError(f"no path to {object_id}", object_id)
     dh = (goal.horizon - sim.pose.horizon) // HORIZON_STEP
     return path + (["LookDown"] * dh if dh > 0 else ["LookUp"] * -dh)
 
@@ -280,10 +285,10 @@ def _interact(sim: Simulator, action: str, target: str, k: int, steps: list[Step
         _walk(sim, _goto(sim, target), k, steps)
     mask = sim.instance_segmentation() == idx
     if not mask.any():
-        raise PlanningError(f"subgoal {k} {action} {target}: the target cannot be seen from {sim.pose}")
+        raise PlanningError(f"subgoal {k} {action} {target}: the target cannot be seen from {sim.pose}", target)
     ev = sim.step(action, mask=mask)
     if not ev.last_action_success or ev.target != target:
-        raise PlanningError(f"subgoal {k} {action} {target}: {ev.error_message or f'the mask selected {ev.target}'}")
+        raise PlanningError(f"subgoal {k} {action} {target}: {ev.error_message or f'the mask selected {ev.target}'}", target)
     steps.append(Step(action, k, target, encode_mask(mask)))
 
 
@@ -308,19 +313,22 @@ def solve(sim: Simulator, task: Task, attempts: int = ATTEMPTS) -> Demonstration
     Interactions go through ALFRED's mask rule with the target's own instance mask, so the
     recorded actions and masks alone replay the demonstration (:func:`replay`). When a plan
     fails (no free space on the chosen counter, a target that cannot be seen), the scene is
-    reset and other instances are tried, up to ``attempts`` plans; then the last error is raised.
+    reset and other instances are tried, those failed on last, up to ``attempts`` plans; then
+    the last error is raised.
     """
     spec, start = sim.spec, sim.pose
     error: PlanningError | None = None
+    avoid: set[str] = set()
     for attempt in range(attempts):
         if attempt:
             sim.reset(spec, pose=start)
         try:
-            subgoals = plan_subgoals(sim, task, attempt)
+            subgoals = plan_subgoals(sim, task, attempt, frozenset(avoid))
             with sim.without_frames():
                 steps = _carry_out(sim, subgoals)
         except PlanningError as e:
             error = e
+            avoid |= {e.culprit} - {None}
             continue
         progress = goal_conditions(task, sim.metadata())
         if progress.goal_satisfied:

@@ -145,15 +145,22 @@ def _tune_servos(model: mujoco.MjModel, period: float = 0.25) -> None:
     """Make every door and drawer servo critically damped with this natural period, for its own inertia.
 
     A fridge door and a drawer differ a hundredfold in inertia; gains from the joint-space
-    inertia make both follow their target in about ``period`` seconds without overshoot.
+    inertia make both follow their target in about ``period`` seconds without overshoot. The
+    joint's own damping and friction are capped to match, so that they cannot stall a light
+    link (a box's lid) that the servo drives: damping at most the servo's, friction at most
+    what 2 % of the range's error would push.
     """
     omega = 2 * math.pi / period
     for a in range(model.nu):
-        dof = model.jnt_dofadr[model.actuator_trnid[a, 0]]
+        joint = model.actuator_trnid[a, 0]
+        dof = model.jnt_dofadr[joint]
         inertia = model.dof_M0[dof]  # the joint-space inertia at the reference pose
         kp, kv = inertia * omega**2, 2 * inertia * omega
         model.actuator_gainprm[a, 0] = kp
         model.actuator_biasprm[a, 1:3] = (-kp, -kv)
+        span = model.jnt_range[joint, 1] - model.jnt_range[joint, 0]
+        model.dof_damping[dof] = min(model.dof_damping[dof], kv)
+        model.dof_frictionloss[dof] = min(model.dof_frictionloss[dof], 0.02 * span * kp)
 
 
 def _damp_rotation(model: mujoco.MjModel, time_constant: float = 0.5) -> None:

@@ -29,6 +29,8 @@ HAND_AHEAD, HAND_DROP = 0.45, 0.3  # where a held object rides: ahead of and bel
 #: them rides along (peak acceleration 4·range/T², under 8 m/s² for a 0.4 m drawer, below
 #: friction's grip), faster for doors, which carry nothing.
 OPEN_TIME = {"slide": 0.45, "hinge": 0.3}
+#: At most this long (s) after the ramp for the joints to come to rest at their target.
+JOINT_WAIT = 0.5
 PUT_SETTLE = 0.6  # at most this long for a put object to come to rest
 KNIVES = ("Knife", "ButterKnife")
 
@@ -323,6 +325,13 @@ def _ramp(sim: Simulator, joints, start: list[float], goal: list[float]) -> None
         s = 2 * t * t if t < 0.5 else 1 - 2 * (1 - t) ** 2
         for j, a, b in zip(joints, start, goal):
             data.ctrl[j.actuator_id] = a + (b - a) * s
+        mujoco.mj_step(model, data, nstep=25)
+        if sim.held is not None:
+            carry(sim, sim.held)
+    dofs = [model.jnt_dofadr[model.actuator_trnid[j.actuator_id, 0]] for j in joints]
+    for _ in range(int(round(JOINT_WAIT / model.opt.timestep / 25))):  # a light link may lag its target
+        if np.abs(data.qvel[dofs]).max() < 0.05:
+            break
         mujoco.mj_step(model, data, nstep=25)
         if sim.held is not None:
             carry(sim, sim.held)

@@ -64,7 +64,8 @@ _TREATED_IN = {"pick_clean_then_place_in_recep": "SinkBasin", "pick_heat_then_pl
 
 def receptacles_take(task: Task, spec: SceneSpec) -> bool:
     """Whether every copy of the task's object fits some instance of each receptacle it must go in
-    (the final one, the treatment's, the movable one), and the movable receptacle its final one."""
+    (the final one, the treatment's, the movable one), the movable receptacle its final one, and,
+    for pick_two, two copies one receptacle (side by side, or stacked)."""
     from moca_sim.catalog.shapes.registry import make_shape
 
     def surfaces(inst):
@@ -75,9 +76,17 @@ def receptacles_take(task: Task, spec: SceneSpec) -> bool:
         holders = [i for i in spec.instances if i.object_type == receptacle]
         return all(any(s.takes(t.size) for h in holders for s in surfaces(h)) for t in things)
 
+    def fits_two(things, receptacle: str) -> bool:  # side by side, or one on the other
+        w, d, h = np.max([t.size for t in things], axis=0)
+        holders = [i for i in spec.instances if i.object_type == receptacle]
+        return any(s.takes((w, d, h)) and (2 * w * d <= 4 * s.half[0] * s.half[1] or 2 * h <= s.clearance)
+                   for holder in holders for s in surfaces(holder))
+
     objects = [i for i in spec.objects if i.object_type == task.object_target]
     chain = [_TREATED_IN.get(task.task_type), task.mrecep_target or task.parent_target]
     if not all(fits(objects, r) for r in chain if r):
+        return False
+    if task.task_type == "pick_two_obj_and_place" and not fits_two(objects, task.parent_target):
         return False
     if task.mrecep_target:
         return fits([i for i in spec.objects if i.object_type == task.mrecep_target], task.parent_target)
