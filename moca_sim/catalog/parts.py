@@ -70,8 +70,9 @@ class Surface:
     ``center`` is the middle of the region at the height of the supporting face; ``half``
     its half extents in x and y; ``clearance`` the free height above it (up to a shelf above,
     a cabinet's top or a drawer's rim). ``enclosed`` surfaces are inside a box that a door or
-    drawer closes (the fridge's shelves, a drawer's floor). A ``bar`` is a rail that things with
-    a ``rest_offset`` hang over (a towel holder's bar).
+    drawer closes (the fridge's shelves, a drawer's floor); ``walled`` ones lie within open-top
+    walls (a sink's basin): on both, what is put there must fit. A ``bar`` is a rail that things
+    with a ``rest_offset`` hang over (a towel holder's bar).
     """
 
     center: Vec3
@@ -79,12 +80,14 @@ class Surface:
     clearance: float
     enclosed: bool = False
     bar: bool = False
+    walled: bool = False
 
     def takes(self, size: Vec3) -> bool:
-        """Whether an object of ``size`` (w, d, h) can be put here: it fits under the clearance and,
-        inside an enclosed surface, within its extent (on an open one it may overhang: a pan on a burner)."""
+        """Whether an object of ``size`` (w, d, h) can be put here: it fits under the clearance and, on
+        an enclosed or walled surface, within its extent (on an open one it may overhang: a pan on a burner)."""
         w, d, h = size
-        return h <= self.clearance and not (self.enclosed and (w / 2 > self.half[0] + 0.01 or d / 2 > self.half[1] + 0.01))
+        inside = self.enclosed or self.walled
+        return h <= self.clearance and not (inside and (w / 2 > self.half[0] + 0.01 or d / 2 > self.half[1] + 0.01))
 
 
 @dataclass(frozen=True)

@@ -80,6 +80,7 @@ class _Planner:
     def __init__(self, sim: Simulator, attempt: int, avoid: frozenset[str] = frozenset()):
         self.sim, self.attempt, self.avoid = sim, attempt, avoid
         self.rng = np.random.default_rng([attempt, 7])
+        self.left_open: set[str] = set()  # movable receptacles the plan opens and carries on open
 
     def instances(self, object_type: str) -> list[str]:
         """A class's instances: those in the open first, then nearest (reshuffled on later attempts)."""
@@ -121,11 +122,28 @@ class _Planner:
         """Put the held object in or on a receptacle, opening what must be opened and closing it again
         (a movable receptacle, which will be carried on, stays open)."""
         shut = [c for c in (self.container(receptacle),) if c]
-        if get_class(self.sim.built.type_of(receptacle)).openable:
+        if get_class(self.sim.built.type_of(receptacle)).openable and receptacle not in self.left_open:
             shut.append(receptacle)
-        closes = [("CloseObject", c) for c in reversed(shut) if c not in self.sim.built.free_qpos]
+        carried = [c for c in shut if c in self.sim.built.free_qpos]
+        self.left_open.update(carried)
+        closes = [("CloseObject", c) for c in reversed(shut) if c not in carried]
         ops = [("OpenObject", c) for c in shut] + [("PutObject", receptacle)] + closes
         return Subgoal("PutObject", held, receptacle, tuple(ops))
+
+    def knife_rest(self, knife: str, obj: str) -> str:
+        """Where to put the knife down after slicing ``obj``: where the object lay if that takes a
+        knife, else the nearest open receptacle that does."""
+        spec = self.sim.spec
+        host = spec.instance(obj).parent
+        kind = spec.instance(knife).object_type
+        if host and kind in get_class(spec.instance(host).object_type).accepts:
+            return host
+        here = np.asarray(spec.instance(obj).pos[:2])
+        rests = [i for i in spec.fixtures if kind in get_class(i.object_type).accepts and not get_class(i.object_type).openable
+                 and self.container(i.object_id) is None]
+        if not rests:
+            raise PlanningError(f"{spec.scene_id} has nowhere to put the {kind} down")
+        return min(rests, key=lambda i: (float(np.linalg.norm(np.asarray(i.pos[:2]) - here)), i.object_id)).object_id
 
     def fetch(self, oid: str) -> list[Subgoal]:
         return [self.goto(oid), self.pickup(oid)]
@@ -146,13 +164,14 @@ class _Planner:
             if knife is None:
                 raise PlanningError(f"{sim.spec.scene_id} has no knife to slice with")
             shut = self.container(obj)
-            host = sim.spec.instance(obj).parent
-            if host is None:
-                raise PlanningError(f"{obj} lies on nothing to put the knife down on")
+            host = self.knife_rest(knife, obj)
             piece = f"{obj}|{get_class(task.object_target).sliced_form}_1"  # the first slice
             slice_ops = [("OpenObject", shut), ("SliceObject", obj)] if shut else [("SliceObject", obj)]
-            plan += self.fetch(knife) + [self.goto(obj), Subgoal("SliceObject", obj, ops=tuple(slice_ops)),
-                                         Subgoal("PutObject", knife, host, (("PutObject", host),))]
+            plan += self.fetch(knife) + [self.goto(obj), Subgoal("SliceObject", obj, ops=tuple(slice_ops))]
+            if host != sim.spec.instance(obj).parent:  # the knife cannot lie where the object was (the fridge)
+                plan += [self.goto(host), Subgoal("PutObject", knife, host, (("PutObject", host),)), self.goto(obj)]
+            else:
+                plan += [Subgoal("PutObject", knife, host, (("PutObject", host),))]
             pick_ops = [("PickupObject", piece), ("CloseObject", shut)] if shut else [("PickupObject", piece)]
             plan.append(Subgoal("PickupObject", piece, ops=tuple(pick_ops)))
             obj = piece

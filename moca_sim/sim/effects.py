@@ -115,7 +115,7 @@ def hold(sim: Simulator, object_id: str) -> None:
     along, as in AI2-THOR, keeping its place in it until the receptacle is put down.
     """
     base = _free_pose(sim, object_id)
-    sim.riders = {r: _relative(base, _free_pose(sim, r)) for r in inside(sim, object_id)}
+    sim.riders = {r: _relative(base, _free_pose(sim, r)) for r in inside(sim, object_id) if r != object_id}
     sim.held = object_id
     sim.states[object_id].isPickedUp = True
     for oid in (object_id, *sim.riders):

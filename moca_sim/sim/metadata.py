@@ -45,14 +45,20 @@ def surface_frame(sim: Simulator, info) -> tuple[np.ndarray, np.ndarray]:
     return sim.data.xpos[info.body_id] + xmat @ np.asarray(info.surface.center), xmat
 
 
-def resting_on(sim: Simulator, object_id: str) -> str | None:
+def resting_on(sim: Simulator, object_id: str, boxes: tuple[np.ndarray, np.ndarray] | None = None) -> str | None:
     """The receptacle a free object rests on: the highest surface just under its bottom, or else
-    the receptacle that holds it up by contact (a potato on a bowl's rim), if any."""
+    the receptacle that holds it up by contact (a potato on a bowl's rim), if any. A receptacle
+    whose own bottom is not below the object's (a mug standing in the box) is never under it,
+    but for a bar that things hang over.
+    ``boxes`` are :func:`instance_boxes`, if already at hand."""
     adr = sim.built.free_qpos[object_id]
     pos = sim.data.qpos[adr:adr + 3]
+    lo, hi = boxes if boxes is not None else instance_boxes(sim)
+    bottom = lo[sim.built.instance_index(object_id), 2]
     best, best_z = None, -np.inf
     for info in sim.built.surfaces:
-        if info.object_id == object_id:
+        above = lo[sim.built.instance_index(info.object_id), 2] > bottom - 0.005  # a towel hangs below its bar
+        if info.object_id == object_id or (above and not info.surface.bar):
             continue
         center, xmat = surface_frame(sim, info)
         local = xmat.T @ (pos - center)
@@ -60,11 +66,12 @@ def resting_on(sim: Simulator, object_id: str) -> str | None:
         if abs(local[0]) <= s.half[0] + 0.03 and abs(local[1]) <= s.half[1] + 0.03 and -REST_BELOW <= local[2] <= REST_ABOVE:
             if center[2] > best_z:
                 best, best_z = info.object_id, center[2]
-    return best if best is not None else _supporter(sim, object_id)
+    return best if best is not None else _supporter(sim, object_id, (lo, hi))
 
 
-def _supporter(sim: Simulator, object_id: str) -> str | None:
-    """The receptacle touching a free object below its middle, the highest contact first (None if none)."""
+def _supporter(sim: Simulator, object_id: str, boxes: tuple[np.ndarray, np.ndarray]) -> str | None:
+    """The receptacle touching a free object from beneath (its own middle below the object's bottom),
+    the highest contact first (None if none): never what lies inside the object itself."""
     built, data = sim.built, sim.data
     n = data.ncon
     if n == 0:
@@ -73,13 +80,15 @@ def _supporter(sim: Simulator, object_id: str) -> str | None:
     g1, g2 = data.contact.geom1[:n], data.contact.geom2[:n]
     i1, i2 = built.geom_instance[g1], built.geom_instance[g2]
     other = np.where(i1 == me, i2, np.where(i2 == me, i1, -1))
-    lo, hi = instance_boxes(sim)
+    lo, hi = boxes
     middle = (lo[me, 2] + hi[me, 2]) / 2
     best, best_z = None, -np.inf
     for k in np.flatnonzero(other >= 0):
-        oid = built.object_ids[other[k]]
+        o = other[k]
+        oid = built.object_ids[o]
         z = float(data.contact.pos[k, 2])
-        if z < middle and z > best_z and get_class(built.type_of(oid)).receptacle and oid != sim.held:
+        beneath = (lo[o, 2] + hi[o, 2]) / 2 < lo[me, 2] + 0.02
+        if beneath and z < middle and z > best_z and get_class(built.type_of(oid)).receptacle and oid != sim.held:
             best, best_z = oid, z
     return best
 
@@ -88,7 +97,8 @@ def parents(sim: Simulator) -> dict[str, str | None]:
     """Each free object's direct receptacle (None if on the floor, held, or nowhere)."""
     cache = sim._cache
     if "parents" not in cache:
-        cache["parents"] = {oid: (None if oid == sim.held else resting_on(sim, oid)) for oid in sim.built.free_qpos}
+        boxes = instance_boxes(sim)
+        cache["parents"] = {oid: (None if oid == sim.held else resting_on(sim, oid, boxes)) for oid in sim.built.free_qpos}
     return cache["parents"]
 
 

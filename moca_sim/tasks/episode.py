@@ -76,10 +76,11 @@ def receptacles_take(task: Task, spec: SceneSpec) -> bool:
         holders = [i for i in spec.instances if i.object_type == receptacle]
         return all(any(s.takes(t.size) for h in holders for s in surfaces(h)) for t in things)
 
-    def fits_two(things, receptacle: str) -> bool:  # side by side, or one on the other
+    def fits_two(things, receptacle: str) -> bool:  # side by side, or one on the other inside walls
         w, d, h = np.max([t.size for t in things], axis=0)
         holders = [i for i in spec.instances if i.object_type == receptacle]
-        return any(s.takes((w, d, h)) and (2 * w * d <= 4 * s.half[0] * s.half[1] or 2 * h <= s.clearance)
+        return any(s.takes((w, d, h)) and (2 * w * d <= 4 * s.half[0] * s.half[1]
+                                           or ((s.enclosed or s.walled) and 2 * h <= s.clearance))
                    for holder in holders for s in surfaces(holder))
 
     objects = [i for i in spec.objects if i.object_type == task.object_target]

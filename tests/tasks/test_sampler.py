@@ -55,3 +55,32 @@ def test_requiring_nothing_changes_nothing():
     from moca_sim.scene import generate_scene
 
     assert generate_scene("Bedroom", 3, require={}).to_json() == generate_scene("Bedroom", 3).to_json()
+
+
+def test_a_surface_takes_what_fits_under_it_and_inside_it():
+    from moca_sim.catalog.parts import Surface
+
+    shelf = Surface((0.0, 0.0, 0.5), (0.2, 0.15), clearance=0.25, enclosed=True)
+    assert shelf.takes((0.3, 0.2, 0.2))
+    assert not shelf.takes((0.3, 0.2, 0.3))  # too tall for the shelf above
+    assert not shelf.takes((0.5, 0.2, 0.1))  # wider than the cabinet
+    burner = Surface((0.0, 0.0, 0.9), (0.1, 0.1), clearance=1.0)
+    assert burner.takes((0.3, 0.3, 0.15))  # a pan may overhang an open surface
+
+
+def test_a_task_is_valid_only_where_its_receptacles_can_take_its_object():
+    import dataclasses
+
+    from moca_sim.scene import generate_scene
+    from moca_sim.tasks.episode import receptacles_take, sample_episode
+    from moca_sim.tasks.types import Task
+
+    spec = generate_scene("Kitchen", 0, require={"Mug": 1})
+    task = Task("pick_clean_then_place_in_recep", "Mug", "CounterTop")
+    assert receptacles_take(task, spec)
+    tiny = tuple(dataclasses.replace(f, size=(0.06, 0.06, f.size[2])) if f.object_type == "SinkBasin" else f
+                 for f in spec.fixtures)
+    assert not receptacles_take(task, dataclasses.replace(spec, fixtures=tiny))  # no basin holds the mug
+    for k in range(6):
+        episode = sample_episode("Bathroom", 0, k)
+        assert receptacles_take(episode.task, episode.spec)

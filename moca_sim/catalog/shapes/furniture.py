@@ -214,11 +214,13 @@ def safe(size, rng) -> Shape:
 
 
 def _bin(size, rng, mesh_name: str, material: str) -> Shape:
-    """An open-topped bin made from a committed unit mesh with a convex-decomposed collision."""
+    """An open-topped bin made from a committed unit mesh with a convex-decomposed collision; what is
+    put in it must fit its floor (it is walled)."""
     w, d, h = size
     r = min(w, d)
     floor = inner_floor_height(mesh_name) * h
-    return Shape((mesh(mesh_name, (r, r, h), material=material),), surfaces=(Surface((0.0, 0.0, floor), (0.25 * r, 0.25 * r), h - floor),))
+    return Shape((mesh(mesh_name, (r, r, h), material=material),),
+                 surfaces=(Surface((0.0, 0.0, floor), (0.25 * r, 0.25 * r), h - floor, walled=True),))
 
 
 def garbage_can(size, rng) -> Shape:
@@ -288,7 +290,7 @@ def bathtub_basin(size, rng) -> Shape:
     w, d, h = size
     return Shape(
         (block((-w / 2, -d / 2, 0.0), (w / 2, d / 2, h), "light"),),
-        surfaces=(Surface((0.0, 0.0, h), (w / 2 - 0.05, d / 2 - 0.05), 0.5),),
+        surfaces=(Surface((0.0, 0.0, h), (w / 2 - 0.05, d / 2 - 0.05), 0.5, walled=True),),
     )
 
 

@@ -117,7 +117,7 @@ def sink_basin(size, rng) -> Shape:
         block((-x + t, y - t, t), (x - t, y, h), "metal"),
         cylinder((0.0, 0.0, t + 0.001), 0.03, 0.002, "dark", collide=False),
     )
-    return Shape(parts, surfaces=(Surface((0.0, 0.0, t), (x - t - 0.03, y - t - 0.03), h + 0.3),))
+    return Shape(parts, surfaces=(Surface((0.0, 0.0, t), (x - t - 0.03, y - t - 0.03), h + 0.3, walled=True),))
 
 
 def faucet(size, rng) -> Shape:
