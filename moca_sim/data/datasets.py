@@ -26,6 +26,7 @@ from moca_sim.data.splits import SPLITS, TEST_SPLITS, check_split
 from moca_sim.errors import InvalidValueError, UnknownNameError
 from moca_sim.language.vocab import GOAL, SEG, STOP, Vocab, tokenize
 from moca_sim.sim.actions import INTERACTION
+from moca_sim.sim.slicing import class_of
 
 #: ALFRED's low-level action tokens; an action's index is its position.
 ACTION_VOCAB = ("<<pad>>", "<<seg>>", "<<stop>>", "LookDown_15", "LookUp_15", "RotateLeft_90", "RotateRight_90", "MoveAhead_25",
@@ -42,15 +43,9 @@ _ALFRED_TOKEN = {"MoveAhead": "MoveAhead_25", "RotateLeft": "RotateLeft_90", "Ro
 _LIST_FIELDS = ("masks", "instructions")
 
 
-def object_class(object_id: str) -> str:
-    """The class of an objectId: the part before the first ``|``, or for a slice the last part less ``_N``."""
-    parts = object_id.split("|")
-    return parts[4].rsplit("_", 1)[0] if len(parts) >= 5 else parts[0]
-
-
 def class_index(object_id: str) -> int:
     """The :data:`CLASS_VOCAB` index of an objectId's class; an unknown class is an error listing them."""
-    name = object_class(object_id)
+    name = class_of(object_id)
     if name not in _CLASS_INDEX:
         raise UnknownNameError("object class", name, CLASS_VOCAB[1:])
     return _CLASS_INDEX[name]

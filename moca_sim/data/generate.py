@@ -46,8 +46,8 @@ def trial_id(split: str, index: int) -> str:
 
 def generate_trial(out: Path, split: str, index: int, options: GenerationOptions) -> dict:
     """Generate, verify and write trial ``index`` of ``split`` under ``out``; its progress record."""
-    from moca_sim.expert.planner import PlanningError, solve
     from moca_sim.data.trajectory import ReplayError, record_trial, task_folder, write_trial
+    from moca_sim.expert.planner import PlanningError, solve
     from moca_sim.language.annotate import annotate
     from moca_sim.sim.simulator import SimConfig, Simulator
     from moca_sim.tasks.episode import sample_episode

@@ -34,6 +34,7 @@ from moca_sim.expert.planner import Demonstration
 from moca_sim.scene.spec import SceneSpec
 from moca_sim.sim.agent import STEP, AgentPose
 from moca_sim.sim.simulator import SimConfig, Simulator
+from moca_sim.sim.slicing import class_of, whole_of
 from moca_sim.tasks.episode import Episode
 from moca_sim.tasks.goals import GoalProgress, goal_conditions
 from moca_sim.tasks.types import Task
@@ -62,9 +63,7 @@ class Trial:
 
 def class_word(object_id: str) -> str:
     """ALFRED's lower-case argument for an instance (``"countertop"``; a slice: ``"applesliced"``)."""
-    last = object_id.split("|")[-1]
-    name = last.rsplit("_", 1)[0] if "Sliced_" in last else object_id.split("|")[0]
-    return name.lower()
+    return class_of(object_id).lower()
 
 
 def _thor_position(x: float, y: float, z: float) -> dict:
@@ -95,17 +94,11 @@ def _scene_block(episode: Episode, sim: Simulator, start: AgentPose) -> dict:
     }
 
 
-def _whole(object_id: str) -> str:
-    """The objectId of the whole object a slice was cut from (any other id unchanged)."""
-    parts = object_id.split("|")
-    return "|".join(parts[:-1]) if "Sliced_" in parts[-1] else object_id
-
-
 def _coordinate(spec: SceneSpec, object_id: str) -> list:
     """ALFRED's ``coordinateObjectId``: the class and where the instance (or, for a slice, its
     whole object) started, as [x, x, z, z, y, y] in AI2-THOR's axes."""
-    p = _thor_position(*spec.instance(_whole(object_id)).pos)
-    name = class_word(object_id) if object_id != _whole(object_id) else spec.instance(object_id).object_type
+    p = _thor_position(*spec.instance(whole_of(object_id) or object_id).pos)
+    name = class_of(object_id)
     return [name, [p["x"], p["x"], p["z"], p["z"], p["y"], p["y"]]]
 
 
@@ -120,7 +113,7 @@ def _high_pddl(demo: Demonstration, goto_poses: dict[int, AgentPose], spec: Scen
             p = goto_poses[k]
             planner["location"] = f"loc|{p.cell[0]}|{p.cell[1]}|{p.rotation // 90}|{p.horizon}"
         else:
-            holder = sub.receptacle_id or spec.instance(_whole(sub.object_id)).parent
+            holder = sub.receptacle_id or spec.instance(whole_of(sub.object_id) or sub.object_id).parent
             planner.update(coordinateObjectId=_coordinate(spec, sub.object_id), forceVisible=True)
             if holder:
                 planner["coordinateReceptacleObjectId"] = _coordinate(spec, holder)

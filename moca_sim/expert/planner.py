@@ -21,6 +21,7 @@ from moca_sim.errors import MocaSimError
 from moca_sim.expert.navigation import facing, shortest_actions
 from moca_sim.sim.agent import HORIZON_MAX, HORIZON_MIN, HORIZON_STEP, AgentPose
 from moca_sim.sim.simulator import PROBE_SCALE, Simulator
+from moca_sim.sim.slicing import piece_id
 from moca_sim.tasks.goals import GoalProgress, goal_conditions
 from moca_sim.tasks.types import Task
 
@@ -165,7 +166,7 @@ class _Planner:
                 raise PlanningError(f"{sim.spec.scene_id} has no knife to slice with")
             shut = self.container(obj)
             host = self.knife_rest(knife, obj)
-            piece = f"{obj}|{get_class(task.object_target).sliced_form}_1"  # the first slice
+            piece = piece_id(obj, get_class(task.object_target).sliced_form, 1)  # the first slice
             slice_ops = [("OpenObject", shut), ("SliceObject", obj)] if shut else [("SliceObject", obj)]
             plan += self.fetch(knife) + [self.goto(obj), Subgoal("SliceObject", obj, ops=tuple(slice_ops))]
             if host != sim.spec.instance(obj).parent:  # the knife cannot lie where the object was (the fridge)

@@ -22,6 +22,7 @@ from moca_sim.language.templates import ORDINAL_WORDS, Words, preposition
 from moca_sim.scene.geometry import footprint
 from moca_sim.scene.spec import Instance, SceneSpec
 from moca_sim.sim.agent import AgentPose
+from moca_sim.sim.slicing import whole_of
 
 NEAR = 1.0  # metres between footprints within which a landmark describes an instance
 SPREAD = 0.1  # metres between neighbours along an axis for an ordinal to tell them apart
@@ -31,12 +32,6 @@ COMPACT = 1.0  # metres from the instance within which an ordinal counts the ins
 UNDER_PARENTS = frozenset({"CounterTop", "Sink", "Stove"})
 #: Material colour names as adjectives; textured materials without a colour name have none.
 _ADJECTIVES = {"clear": "glass"}
-
-
-def slice_base(object_id: str) -> str | None:
-    """The objectId of the whole object a slice came from ("Apple|...|AppleSliced_1" -> "Apple|..."); None if not a slice."""
-    base, sep, last = object_id.rpartition("|")
-    return base if sep and last.rsplit("_", 1)[0].endswith(("Sliced", "Cracked")) else None
 
 
 def _box(inst: Instance) -> tuple[np.ndarray, np.ndarray]:
@@ -86,7 +81,7 @@ class Referrer:
 
     def type_of(self, oid: str) -> str:
         """The class of an instance or of a slice."""
-        base = slice_base(oid)
+        base = whole_of(oid)
         return oid.rpartition("|")[2].rsplit("_", 1)[0] if base else self.spec.instance(oid).object_type
 
     def noun(self, oid: str) -> str:
@@ -98,11 +93,11 @@ class Referrer:
 
     def parent(self, oid: str) -> str | None:
         """Where an object is now (a slice: where its whole object was), None while held."""
-        return self.where.get(oid, self.where.get(slice_base(oid) or ""))
+        return self.where.get(oid, self.where.get(whole_of(oid) or ""))
 
     def box(self, oid: str):
         """An instance's box where it is now (a slice not yet moved: its whole object's)."""
-        return self._boxes[oid if oid in self._boxes else slice_base(oid)]
+        return self._boxes[oid if oid in self._boxes else whole_of(oid)]
 
     def move(self, oid: str, receptacle: str | None) -> None:
         """Record that ``oid`` is now in or on ``receptacle`` (None: held)."""
@@ -112,7 +107,7 @@ class Referrer:
 
     def same(self, oid: str) -> list[str]:
         """The instances of ``oid``'s class, itself included."""
-        if slice_base(oid):
+        if whole_of(oid):
             return [oid]
         return [i.object_id for i in self.spec.instances if i.object_type == self.type_of(oid)]
 
@@ -121,7 +116,7 @@ class Referrer:
 
         Natural things (the ``food`` role, explicit colours) have none; fixtures only by their paint or fabric.
         """
-        if slice_base(oid):
+        if whole_of(oid):
             return None
         inst = self.spec.instance(oid)
         shape = make_shape(inst.object_type, inst.size, inst.shape_seed)

@@ -19,6 +19,22 @@ from moca_sim.scene.spec import Instance, SceneSpec
 SLICE_GAP = 0.003
 
 
+def piece_id(object_id: str, sliced_class: str, k: int) -> str:
+    """The objectId of piece ``k`` (from 1) cut from ``object_id``: ``<objectId>|<SlicedClass>_<k>``."""
+    return f"{object_id}|{sliced_class}_{k}"
+
+
+def whole_of(object_id: str) -> str | None:
+    """The objectId of the whole object a piece was cut from (None if ``object_id`` is no piece)."""
+    base, sep, last = object_id.rpartition("|")
+    return base if sep and last.rsplit("_", 1)[0].endswith(("Sliced", "Cracked")) else None
+
+
+def class_of(object_id: str) -> str:
+    """The class of any objectId: a piece's sliced class, else the part before the first ``|``."""
+    return object_id.rpartition("|")[2].rsplit("_", 1)[0] if whole_of(object_id) else object_id.split("|")[0]
+
+
 def slice_count(object_type: str, length: float) -> int:
     """How many pieces a sliceable object of ``length`` (its depth, metres) is cut into."""
     sliced = get_class(object_type).sliced_form
@@ -49,7 +65,7 @@ def sliced_spec(spec: SceneSpec, object_id: str, pos: np.ndarray, yaw_deg: float
     for k, (offset, size) in enumerate(pieces, start=1):
         x, y = pos[0] - s * offset, pos[1] + c * offset
         new.append(Instance(
-            object_id=f"{object_id}|{sliced}_{k}",
+            object_id=piece_id(object_id, sliced, k),
             object_type=sliced,
             pos=(round(float(x), 4), round(float(y), 4), round(float(pos[2]) + 0.002, 4)),
             yaw=round(yaw_deg % 360, 2),

@@ -23,6 +23,8 @@ from moca_sim.tasks.types import Task
 
 #: How many task draws an episode may take before a floor plan is declared unable to host one.
 MAX_DRAWS = 50
+#: Free surface area a put needs, as a multiple of the object's footprint (spots are drawn at random).
+FREE_MARGIN = 1.5
 
 
 @dataclass(frozen=True)
@@ -63,31 +65,42 @@ _TREATED_IN = {"pick_clean_then_place_in_recep": "SinkBasin", "pick_heat_then_pl
 
 
 def receptacles_take(task: Task, spec: SceneSpec) -> bool:
-    """Whether every copy of the task's object fits some instance of each receptacle it must go in
-    (the final one, the treatment's, the movable one), the movable receptacle its final one, and,
-    for pick_two, two copies one receptacle (side by side, or stacked)."""
+    """Whether the task's receptacles can physically take its objects as the scene starts.
+
+    Every copy of the object must fit, and find room among what already stands there, on some
+    instance of each receptacle it must go in (the final one, the sink basin, microwave or fridge
+    it is treated in, the movable one); the movable receptacle likewise on its final one; and for
+    pick_two, two copies on one receptacle (side by side, or one on the other inside walls).
+    """
     from moca_sim.catalog.shapes.registry import make_shape
 
     def surfaces(inst):
         shape = make_shape(inst.object_type, inst.size, inst.shape_seed)
         return [*shape.surfaces, *(s for link in shape.links for s in link.surfaces)]
 
-    def fits(things, receptacle: str) -> bool:
-        holders = [i for i in spec.instances if i.object_type == receptacle]
-        return all(any(s.takes(t.size) for h in holders for s in surfaces(h)) for t in things)
+    movers = {i.object_id for i in spec.objects if i.object_type in (task.object_target, task.mrecep_target)}
 
-    def fits_two(things, receptacle: str) -> bool:  # side by side, or one on the other inside walls
-        w, d, h = np.max([t.size for t in things], axis=0)
+    def room(holder, surface, size, count: int) -> bool:
+        """Whether ``count`` things of ``size`` find room on a holder beside what stands on it already."""
+        w, d, h = size
+        if not surface.takes(size):
+            return False
+        standing = [o for o in spec.objects if o.parent == holder.object_id and o.object_id not in movers]
+        occupied = sum(o.size[0] * o.size[1] for o in standing)
+        if count * w * d > 4 * surface.half[0] * surface.half[1]:  # it overhangs (a pan on a burner): alone, or stacked
+            return not standing or ((surface.enclosed or surface.walled) and count * h <= surface.clearance)
+        area = sum(4 * s.half[0] * s.half[1] for s in surfaces(holder) if s.takes(size))
+        return area - occupied >= FREE_MARGIN * count * w * d
+
+    def fits(things, receptacle: str, count: int = 1) -> bool:
         holders = [i for i in spec.instances if i.object_type == receptacle]
-        return any(s.takes((w, d, h)) and (2 * w * d <= 4 * s.half[0] * s.half[1]
-                                           or ((s.enclosed or s.walled) and 2 * h <= s.clearance))
-                   for holder in holders for s in surfaces(holder))
+        return all(any(room(hd, s, t.size, count) for hd in holders for s in surfaces(hd)) for t in things)
 
     objects = [i for i in spec.objects if i.object_type == task.object_target]
     chain = [_TREATED_IN.get(task.task_type), task.mrecep_target or task.parent_target]
     if not all(fits(objects, r) for r in chain if r):
         return False
-    if task.task_type == "pick_two_obj_and_place" and not fits_two(objects, task.parent_target):
+    if task.task_type == "pick_two_obj_and_place" and not fits(objects, task.parent_target, count=2):
         return False
     if task.mrecep_target:
         return fits([i for i in spec.objects if i.object_type == task.mrecep_target], task.parent_target)

@@ -16,12 +16,12 @@ from moca_sim.data.datasets import (
     TrajectoryDataset,
     build_language_vocab,
     collate,
-    object_class,
     trial_dirs,
 )
 from moca_sim.data.rle import encode_mask
 from moca_sim.errors import InvalidValueError, UnknownNameError
 from moca_sim.language.vocab import Vocab
+from moca_sim.sim.slicing import class_of
 
 EXAMPLE = Path(__file__).resolve().parent / "alfred_traj_data_example.json"
 H, W = 16, 16
@@ -89,7 +89,7 @@ def dataset(tmp_path: Path) -> Path:
 def test_vocabularies_are_alfreds():
     assert ACTION_VOCAB[:3] == ("<<pad>>", "<<seg>>", "<<stop>>") and len(ACTION_VOCAB) == 15
     assert CLASS_VOCAB[0] == "<<none>>" and list(CLASS_VOCAB[1:]) == sorted(CLASS_VOCAB[1:]) and len(CLASS_VOCAB) == 110
-    assert object_class(APPLE) == "Apple" and object_class(SLICE) == "AppleSliced"
+    assert class_of(APPLE) == "Apple" and class_of(SLICE) == "AppleSliced"
 
 
 def test_items_have_the_documented_shapes_and_values(dataset: Path):
