@@ -1,7 +1,7 @@
 """Dataset-generation benchmark: the expert's discard rate, replay from file, and throughput.
 
-  generate   ``generate_dataset`` of ``--tasks`` train trials (task types and room types in turn,
-             as the generator draws them) with ``--workers`` processes at ``--size`` pixels:
+  generate   ``generate_dataset`` of ``--tasks`` train trials (the seven task types in turn, each
+             in its room types in turn, as the generator draws them) with ``--workers`` processes at ``--size`` pixels:
              trials per minute, frames per second, mean demonstration length, and the expert's
              discard rate: of every task the sampler declared valid, the share that did not end
              in a saved demonstration (the expert found no plan, or its demonstration did not
@@ -49,7 +49,7 @@ def bare_navigation_fps(size: int, scenes: int, steps: int = 60) -> float:
     rng = np.random.default_rng(0)
     frames, seconds = 0, 0.0
     for index in range(scenes):
-        room, scene_seed, trial_seed, style = episode_seeds("train", index)
+        _, room, scene_seed, trial_seed, style = episode_seeds("train", index)
         episode = sample_episode(room, scene_seed, trial_seed, style)
         with Simulator(SimConfig(width=size, height=size)) as sim:
             sim.reset(episode.spec, seed=episode.start_seed)

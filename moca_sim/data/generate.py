@@ -53,11 +53,11 @@ def generate_trial(out: Path, split: str, index: int, options: GenerationOptions
     from moca_sim.tasks.episode import sample_episode
 
     t0 = time.perf_counter()
-    room_type, scene_seed, trial_seed, style = episode_seeds(split, index)
+    task_type, room_type, scene_seed, trial_seed, style = episode_seeds(split, index)
     config = SimConfig(width=options.width, height=options.height)
     discarded = []
     for draw in range(MAX_DRAWS):
-        episode = sample_episode(room_type, scene_seed, trial_seed * MAX_DRAWS + draw, style)
+        episode = sample_episode(room_type, scene_seed, trial_seed * MAX_DRAWS + draw, style, task_type)
         try:
             with Simulator(config) as sim:
                 sim.reset(episode.spec, seed=episode.start_seed)

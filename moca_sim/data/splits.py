@@ -8,8 +8,8 @@ only what an agent may see; their answers are written apart.
 
 from __future__ import annotations
 
-from moca_sim.catalog.classes import ROOM_TYPES
 from moca_sim.errors import check_choice
+from moca_sim.tasks.types import TASK_ROOM_TYPES, TASK_TYPES
 
 SPLITS = ("train", "valid_seen", "valid_unseen", "tests_seen", "tests_unseen")
 TEST_SPLITS = ("tests_seen", "tests_unseen")
@@ -34,16 +34,20 @@ def is_unseen(split: str) -> bool:
     return check_split(split).endswith("unseen")
 
 
-def episode_seeds(split: str, index: int) -> tuple[str, int, int, str]:
-    """Where trial ``index`` of ``split`` happens: (room type, scene seed, trial seed, style split).
+def episode_seeds(split: str, index: int) -> tuple[str, str, int, int, str]:
+    """What trial ``index`` of ``split`` is: (task type, room type, scene seed, trial seed, style split).
 
-    A pure function of its inputs, so any trajectory can be regenerated alone. Room types take
-    turns; the floor plan cycles through the split's pool; the trial seed is distinct for
-    every (split, index).
+    A pure function of its inputs, so any trajectory can be regenerated alone. The seven task
+    types take turns, so a split holds them in equal shares as ALFRED's do; each task type's
+    room types (ALFRED's ``task_room_types``) take turns in turn; the floor plan cycles through
+    the split's pool; the trial seed is distinct for every (split, index).
     """
     check_split(split)
-    room_type = ROOM_TYPES[index % len(ROOM_TYPES)]
-    k = index // len(ROOM_TYPES)
+    task_type = TASK_TYPES[index % len(TASK_TYPES)]
+    rooms = TASK_ROOM_TYPES[task_type]
+    k = index // len(TASK_TYPES)
+    room_type, plan = rooms[k % len(rooms)], k // len(rooms)
+    trial_seed = 1_000_003 * _SPLIT_SALT[split] + index
     if is_unseen(split):
-        return room_type, UNSEEN_SEED_BASE + k % UNSEEN_FLOOR_PLANS, 1_000_003 * _SPLIT_SALT[split] + index, "unseen"
-    return room_type, k % SEEN_FLOOR_PLANS, 1_000_003 * _SPLIT_SALT[split] + index, "seen"
+        return task_type, room_type, UNSEEN_SEED_BASE + plan % UNSEEN_FLOOR_PLANS, trial_seed, "unseen"
+    return task_type, room_type, plan % SEEN_FLOOR_PLANS, trial_seed, "seen"

@@ -170,7 +170,8 @@ class _Planner:
             slice_ops = [("OpenObject", shut), ("SliceObject", obj)] if shut else [("SliceObject", obj)]
             plan += self.fetch(knife) + [self.goto(obj), Subgoal("SliceObject", obj, ops=tuple(slice_ops))]
             if host != sim.spec.instance(obj).parent:  # the knife cannot lie where the object was (the fridge)
-                plan += [self.goto(host), Subgoal("PutObject", knife, host, (("PutObject", host),)), self.goto(obj)]
+                plan += [self.goto(host), Subgoal("PutObject", knife, host, (("PutObject", host),)),
+                         Subgoal("GotoLocation", piece)]  # back to the slices (the whole object is gone)
             else:
                 plan += [Subgoal("PutObject", knife, host, (("PutObject", host),))]
             pick_ops = [("PickupObject", piece), ("CloseObject", shut)] if shut else [("PickupObject", piece)]

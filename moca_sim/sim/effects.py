@@ -146,6 +146,10 @@ def put(sim: Simulator, receptacle: str) -> tuple[bool, str]:
     sim.states[held].isPickedUp = False
     _run(sim, PUT_SETTLE)
     sim._cache = {}
+    if receptacle not in receptacle_chain(sim, held):  # it rolled or slid off: back into the hand
+        hold(sim, held)
+        sim._cache = {}
+        return False, f"the {held_type} does not stay on or in {receptacle}"
     _after_put(sim, held, receptacle)
     return True, ""
 

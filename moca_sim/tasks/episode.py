@@ -88,7 +88,8 @@ def receptacles_take(task: Task, spec: SceneSpec) -> bool:
         standing = [o for o in spec.objects if o.parent == holder.object_id and o.object_id not in movers]
         occupied = sum(o.size[0] * o.size[1] for o in standing)
         if count * w * d > 4 * surface.half[0] * surface.half[1]:  # it overhangs (a pan on a burner): alone, or stacked
-            return not standing or ((surface.enclosed or surface.walled) and count * h <= surface.clearance)
+            stacked = (surface.enclosed or surface.walled) and count * h <= surface.clearance
+            return (count == 1 and not standing) or stacked
         area = sum(4 * s.half[0] * s.half[1] for s in surfaces(holder) if s.takes(size))
         return area - occupied >= FREE_MARGIN * count * w * d
 

@@ -68,3 +68,16 @@ def test_a_missing_object_is_a_planning_error():
         sim.reset(generate_scene("Bathroom", 0))
         with pytest.raises(PlanningError, match="no Apple"):
             plan_subgoals(sim, Task("pick_and_place_simple", "Apple", "CounterTop"))
+
+
+def test_after_slicing_the_expert_never_walks_back_to_the_whole_object():
+    from moca_sim.tasks.episode import sample_episode
+
+    episode = sample_episode("Kitchen", 2, 248 * 6)  # a lettuce in the fridge: the knife goes elsewhere
+    assert episode.task.object_sliced
+    with Simulator(SimConfig(width=48, height=48)) as sim:
+        sim.reset(episode.spec, seed=episode.start_seed)
+        plan = plan_subgoals(sim, episode.task)
+    cut = next(k for k, s in enumerate(plan) if s.action == "SliceObject")
+    assert plan[cut + 1].action == "GotoLocation"  # to somewhere a knife can lie
+    assert all(s.object_id != plan[cut].object_id for s in plan[cut + 1:] if s.action == "GotoLocation")
