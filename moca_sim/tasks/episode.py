@@ -23,8 +23,10 @@ from moca_sim.tasks.types import Task
 
 #: How many task draws an episode may take before a floor plan is declared unable to host one.
 MAX_DRAWS = 50
-#: Free surface area a put needs, as a multiple of the object's footprint (spots are drawn at random).
-FREE_MARGIN = 1.5
+#: Free surface area a put needs, as a multiple of the object's footprint: spots are drawn at random,
+#: and appliances standing on a counter are not counted as taking room (3.0 halves the expert's
+#: discards against 1.5, measured by tools/bench_generate.py).
+FREE_MARGIN = 3.0
 
 
 @dataclass(frozen=True)
