@@ -25,7 +25,7 @@ from moca_sim.data.alfred_format import FRAME, LowAction, parse_traj
 from moca_sim.data.splits import SPLITS, TEST_SPLITS, check_split
 from moca_sim.errors import InvalidValueError, UnknownNameError
 from moca_sim.language.vocab import GOAL, SEG, STOP, Vocab, tokenize
-from moca_sim.sim.actions import INTERACTION
+from moca_sim.sim.actions import ALFRED_NAMES, INTERACTION
 from moca_sim.sim.slicing import class_of
 
 #: ALFRED's low-level action tokens; an action's index is its position.
@@ -36,9 +36,6 @@ CLASS_VOCAB = ("<<none>>",) + tuple(sorted(CLASSES))
 
 _ACTION_INDEX = {a: k for k, a in enumerate(ACTION_VOCAB)}
 _CLASS_INDEX = {c: k for k, c in enumerate(CLASS_VOCAB)}
-#: ALFRED's token of each canonical navigation action (interactions keep their name).
-_ALFRED_TOKEN = {"MoveAhead": "MoveAhead_25", "RotateLeft": "RotateLeft_90", "RotateRight": "RotateRight_90",
-                 "LookUp": "LookUp_15", "LookDown": "LookDown_15"}
 #: Fields :func:`collate` keeps as lists (their sizes differ along more than the first axis, or are not tensors).
 _LIST_FIELDS = ("masks", "instructions")
 
@@ -168,7 +165,7 @@ class TrajectoryDataset(Dataset):
         if descs:
             descs[-1].append(STOP)
         item = {
-            "actions": torch.tensor([_ACTION_INDEX[_ALFRED_TOKEN.get(a.action, a.action)] for a in traj.low_actions]
+            "actions": torch.tensor([_ACTION_INDEX[ALFRED_NAMES.get(a.action, a.action)] for a in traj.low_actions]
                                     + [_ACTION_INDEX[STOP]], dtype=torch.long),
             "action_high": torch.tensor(high, dtype=torch.long),
             "interact": torch.tensor(interact, dtype=torch.bool),

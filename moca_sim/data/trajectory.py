@@ -32,6 +32,7 @@ from moca_sim.data.rle import decode_mask, mask_bbox
 from moca_sim.errors import InvalidValueError, MocaSimError
 from moca_sim.expert.planner import Demonstration
 from moca_sim.scene.spec import SceneSpec
+from moca_sim.sim.actions import ALFRED_NAMES
 from moca_sim.sim.agent import STEP, AgentPose
 from moca_sim.sim.simulator import SimConfig, Simulator
 from moca_sim.sim.slicing import class_of, whole_of
@@ -40,9 +41,6 @@ from moca_sim.tasks.goals import GoalProgress, goal_conditions
 from moca_sim.tasks.types import Task
 
 FORMAT_VERSION = 1
-#: ALFRED's names of the navigation actions in ``discrete_action``.
-ALFRED_NAMES = {"MoveAhead": "MoveAhead_25", "RotateLeft": "RotateLeft_90", "RotateRight": "RotateRight_90",
-                "LookUp": "LookUp_15", "LookDown": "LookDown_15"}
 #: The keys of a test split's ``traj_data.json``: only what an agent may see.
 AGENT_VISIBLE = ("images", "scene", "task_id", "turk_annotations", "moca_sim")
 

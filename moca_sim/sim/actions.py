@@ -18,6 +18,8 @@ ALIASES = {
     "LookDown_15": "LookDown",
     "<<stop>>": "Stop",
 }
+#: ALFRED's trajectory-file name of each navigation action (``MoveAhead`` -> ``MoveAhead_25``).
+ALFRED_NAMES = {action: alias for alias, action in ALIASES.items() if action in NAVIGATION}
 
 
 def canonical_action(name: str) -> str:

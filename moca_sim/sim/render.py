@@ -89,7 +89,8 @@ class SceneRenderer:
         scene.flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = True
         scene.flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = True
         try:
-            rr._gl_context.make_current()
+            if rr._gl_context:
+                rr._gl_context.make_current()
             mujoco.mjr_render(rr._rect, scene, rr._mjr_context)
             mujoco.mjr_readPixels(self._seg_rgb, None, rr._rect, rr._mjr_context)
         finally:
