@@ -25,6 +25,7 @@ from pathlib import Path
 
 from moca_sim.data.splits import SPLITS, TEST_SPLITS, check_split, episode_seeds
 from moca_sim.errors import InvalidValueError
+from moca_sim.jobs import append_jsonl, keep_settings, open_log, read_jsonl, run_jobs
 
 #: How many tasks one index may draw before it is recorded as failed.
 MAX_DRAWS = 6
@@ -92,27 +93,7 @@ def _job(args: tuple) -> dict:
 
 def read_progress(out: Path) -> list[dict]:
     """Every finished index's record (a torn last line from a crash is ignored)."""
-    path = Path(out) / "progress.jsonl"
-    records = []
-    if path.exists():
-        for line in path.read_text().splitlines():
-            try:
-                records.append(json.loads(line))
-            except json.JSONDecodeError:
-                continue
-    return records
-
-
-def _check_options(out: Path, options: GenerationOptions) -> None:
-    path = out / "generation.json"
-    if path.exists():
-        before = json.loads(path.read_text())
-        if before != asdict(options):
-            changed = {k: (before.get(k), v) for k, v in asdict(options).items() if before.get(k) != v}
-            raise InvalidValueError(f"{out} was generated with other options {changed} (was, now); "
-                                    "use a new --out folder or the same options")
-    else:
-        path.write_text(json.dumps(asdict(options), indent=1, sort_keys=True))
+    return read_jsonl(Path(out) / "progress.jsonl")
 
 
 def generate_dataset(out: str | Path, counts: dict[str, int], workers: int = 1,
@@ -129,17 +110,16 @@ def generate_dataset(out: str | Path, counts: dict[str, int], workers: int = 1,
         raise InvalidValueError(f"--workers must be at least 1, got {workers}")
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    _check_options(out, options)
+    keep_settings(out / "generation.json", asdict(options), "generated with")
     for partial in sorted(out.glob("**/*.partial")):  # trials half-written when a run was killed
         shutil.rmtree(partial)
     done = {(r["split"], r["index"]) for r in read_progress(out)}
     jobs = [(str(out), s, i, options) for s in SPLITS for i in range(counts.get(s, 0)) if (s, i) not in done]
     t0 = time.perf_counter()
     frames = 0
-    with (out / "progress.jsonl").open("a") as log, tqdm(total=len(jobs), disable=not progress, desc="trials", unit="trial") as bar:
-        for record in _run(jobs, workers):
-            log.write(json.dumps(record, sort_keys=True) + "\n")
-            log.flush()
+    with open_log(out / "progress.jsonl") as log, tqdm(total=len(jobs), disable=not progress, desc="trials", unit="trial") as bar:
+        for record in run_jobs(_job, jobs, workers):
+            append_jsonl(log, record)
             frames += record.get("frames", 0)
             bar.update(1)
             if record["status"] != "saved":
@@ -151,18 +131,6 @@ def generate_dataset(out: str | Path, counts: dict[str, int], workers: int = 1,
     (out / "summary.json").write_text(json.dumps(summary, indent=1, sort_keys=True))
     _write_splits(out, counts)
     return summary
-
-
-def _run(jobs: list[tuple], workers: int):
-    """Records of the jobs as they finish: in this process, or in ``workers`` spawned processes."""
-    if workers == 1 or len(jobs) <= 1:
-        for job in jobs:
-            yield _job(job)
-        return
-    import multiprocessing
-
-    with multiprocessing.get_context("spawn").Pool(workers) as pool:
-        yield from pool.imap_unordered(_job, jobs)
 
 
 def summarize(out: str | Path, counts: dict[str, int] | None = None) -> dict:

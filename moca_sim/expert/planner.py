@@ -20,8 +20,9 @@ from moca_sim.data.rle import decode_mask, encode_mask
 from moca_sim.errors import MocaSimError
 from moca_sim.expert.navigation import facing, shortest_actions
 from moca_sim.sim.agent import HORIZON_MAX, HORIZON_MIN, HORIZON_STEP, AgentPose
+from moca_sim.sim.effects import put_spots
 from moca_sim.sim.simulator import PROBE_SCALE, Simulator
-from moca_sim.sim.slicing import piece_id
+from moca_sim.sim.slicing import piece_id, whole_of
 from moca_sim.tasks.goals import GoalProgress, goal_conditions
 from moca_sim.tasks.types import Task
 
@@ -99,6 +100,18 @@ class _Planner:
         found = self.instances(object_type)
         if not found:
             raise PlanningError(f"{self.sim.spec.scene_id} has no {object_type}")
+        return found[0]
+
+    def receiver(self, object_type: str, thing: str) -> str:
+        """The instance of a receptacle class to put ``thing`` in: the first of :meth:`instances` with a
+        free spot for it (``PutObject``'s rule, as the scene is now), else the first."""
+        found = self.instances(object_type)
+        if not found:
+            raise PlanningError(f"{self.sim.spec.scene_id} has no {object_type}")
+        thing = thing if thing in self.sim.built.free_qpos else whole_of(thing)  # a slice to be: its whole's room
+        for receptacle in found:
+            if thing and next(put_spots(self.sim, receptacle, thing), None) is not None:
+                return receptacle
         return found[0]
 
     def container(self, oid: str) -> str | None:
@@ -183,25 +196,35 @@ class _Planner:
             lamp = self.one(task.toggle_target)
             return plan + [self.goto(lamp), Subgoal("ToggleObject", lamp, ops=(("ToggleObjectOn", lamp),))]
         if t == "pick_and_place_with_movable_recep":
-            mrecep, parent = self.one(task.mrecep_target), self.one(task.parent_target)
+            mrecep = self.receiver(task.mrecep_target, obj)
+            parent = self.receiver(task.parent_target, mrecep)
             return plan + self.place(obj, mrecep) + [self.pickup(mrecep)] + self.place(mrecep, parent)
-        parent = self.one(task.parent_target)
+        parent = self.receiver(task.parent_target, obj)
         if t == "pick_clean_then_place_in_recep":
-            basin, faucet = self.one("SinkBasin"), self.one("Faucet")
+            basin = self.receiver("SinkBasin", obj)
+            mount = sim.spec.instance(basin).parent
+            faucet = next((f for f in self.instances("Faucet") if sim.spec.instance(f).parent == mount), None) or self.one("Faucet")
             ops = (("PutObject", basin), ("ToggleObjectOn", faucet), ("ToggleObjectOff", faucet), ("PickupObject", obj))
             plan += [self.goto(basin), Subgoal("CleanObject", obj, basin, ops)]
         elif t == "pick_heat_then_place_in_recep":
-            mw = self.one("Microwave")
+            mw = self.receiver("Microwave", obj)
             ops = (("OpenObject", mw), ("PutObject", mw), ("CloseObject", mw), ("ToggleObjectOn", mw),
                    ("ToggleObjectOff", mw), ("OpenObject", mw), ("PickupObject", obj), ("CloseObject", mw))
             plan += [self.goto(mw), Subgoal("HeatObject", obj, mw, ops)]
         elif t == "pick_cool_then_place_in_recep":
-            fridge = self.one("Fridge")
+            fridge = self.receiver("Fridge", obj)
             ops = (("OpenObject", fridge), ("PutObject", fridge), ("CloseObject", fridge), ("OpenObject", fridge),
                    ("PickupObject", obj), ("CloseObject", fridge))
             plan += [self.goto(fridge), Subgoal("CoolObject", obj, fridge, ops)]
         plan += self.place(obj, parent)
         if t == "pick_two_obj_and_place":
+            if task.object_sliced:  # the second is another slice of the same object, lying where it was cut
+                second = piece_id(objects[0], get_class(task.object_target).sliced_form, 2)
+                shut = self.container(objects[0])  # shut in again since the first slice was taken out
+                ops = [("OpenObject", shut), ("PickupObject", second), ("CloseObject", shut)] if shut else [("PickupObject", second)]
+                plan += [Subgoal("GotoLocation", shut or second), Subgoal("PickupObject", second, ops=tuple(ops))]
+                plan += self.place(second, parent)
+                return plan
             if len(objects) < 2:
                 raise PlanningError(f"{sim.spec.scene_id} has only one {task.object_target}")
             plan += self.fetch(objects[1]) + self.place(objects[1], parent)
@@ -226,9 +249,10 @@ def interaction_pose(sim: Simulator, object_id: str, candidates: int = 16) -> Ag
     """The grid pose within reach of an instance from which it shows the most pixels.
 
     ``candidates`` cells within reach are tried (the nearest half, the rest spread out to the
-    edge of reach), each facing the instance, at the
-    horizon that looks at its centre and the two beside it (probed with the renderer; the agent
-    does not move).
+    edge of reach), each facing the instance, at the horizon that looks at its centre and the two
+    beside it (probed with the renderer; the agent does not move); where it is hidden from all of
+    those, every cell within the visibility distance at every horizon (the inside of a low
+    cabinet shows from further back).
     """
     from moca_sim.sim.metadata import instance_boxes
 
@@ -246,19 +270,30 @@ def interaction_pose(sim: Simulator, object_id: str, candidates: int = 16) -> Ag
     if not order:
         raise PlanningError(f"no grid cell within reach of {object_id}", object_id)
     centre = (lo[k] + hi[k]) / 2
+    best = _best_pose(sim, k, order, reach, lambda cell: _horizons_towards(sim, cell, centre), centre)
+    if best[0][0] < sim.config.min_visible_pixels:  # hidden from those: every cell within reach, every horizon
+        every = list(range(HORIZON_MIN, HORIZON_MAX + 1, HORIZON_STEP))
+        within = [int(i) for i in np.flatnonzero(reach <= sim.config.visibility_distance - 0.05)]
+        best = max(best, _best_pose(sim, k, within, reach, lambda cell: every, centre), key=lambda b: b[0])
+    if best[0][0] < sim.config.min_visible_pixels:
+        raise PlanningError(f"{object_id} cannot be seen from any grid cell within reach", object_id)
+    return best[1]
+
+
+def _best_pose(sim: Simulator, k: int, cells: list[int], reach: np.ndarray, horizons, centre: np.ndarray):
+    """The (score, pose) showing instance ``k`` with the most pixels among ``cells`` (grid indices),
+    each facing ``centre`` at ``horizons(cell)``; ties go to the nearer cell and the level view."""
     best = None
-    for i in order:
+    for i in cells:
         cell = sim.grid.cells[i]
         rotation = facing(cell, sim.grid.step, centre[:2])
-        for horizon in _horizons_towards(sim, cell, centre):
+        for horizon in horizons(cell):
             pose = AgentPose(cell, rotation, horizon)
             pixels = int((sim.segmentation_from(pose) == k).sum()) * PROBE_SCALE**2
             score = (pixels, -reach[i], -abs(horizon - 30))
             if best is None or score > best[0]:
                 best = (score, pose)
-    if best[0][0] < sim.config.min_visible_pixels:
-        raise PlanningError(f"{object_id} cannot be seen from any grid cell within reach", object_id)
-    return best[1]
+    return best
 
 
 def _goto(sim: Simulator, object_id: str) -> list[str]:
@@ -355,6 +390,7 @@ def solve(sim: Simulator, task: Task, attempts: int = ATTEMPTS) -> Demonstration
         if progress.goal_satisfied:
             return Demonstration(start, subgoals, steps, progress)
         error = PlanningError(f"the plan ended with {progress.satisfied} of {progress.total} goal conditions")
+        avoid |= {s.receptacle_id for s in subgoals if s.action == "PutObject"}  # where things did not end up right
     raise error
 
 

@@ -17,6 +17,7 @@ import mujoco
 import numpy as np
 
 from moca_sim.catalog import get_class
+from moca_sim.scene.free_space import free_spots
 from moca_sim.scene.settle import settle
 from moca_sim.sim.metadata import geom_boxes, inside, receptacle_chain, surface_frame
 from moca_sim.sim.slicing import sliced_spec
@@ -32,6 +33,7 @@ OPEN_TIME = {"slide": 0.45, "hinge": 0.3}
 #: At most this long (s) after the ramp for the joints to come to rest at their target.
 JOINT_WAIT = 0.5
 PUT_SETTLE = 0.6  # at most this long for a put object to come to rest
+PUT_TRIES, PUT_APART = 4, 0.05  # spots a put tries before it fails, and how far apart (m)
 KNIVES = ("Knife", "ButterKnife")
 
 
@@ -125,6 +127,12 @@ def hold(sim: Simulator, object_id: str) -> None:
 
 
 def put(sim: Simulator, receptacle: str) -> tuple[bool, str]:
+    """Put the held object on a free spot of ``receptacle`` and let the physics settle it.
+
+    A spot where it does not stay (it rolls off a plate's rim, topples out of a pot) is undone and
+    the next free spot at least ``PUT_APART`` away is tried, up to ``PUT_TRIES``; where none holds
+    it, the object is back in the hand and the action fails.
+    """
     if sim.held is None:
         return False, "PutObject needs an object in the hand"
     held = sim.held
@@ -134,38 +142,60 @@ def put(sim: Simulator, receptacle: str) -> tuple[bool, str]:
         return False, f"a {rec_cls.name} does not accept a {held_type}"
     if rec_cls.openable and not sim.states[receptacle].isOpen:
         return False, f"{receptacle} is closed"
-    spot = _free_spot(sim, receptacle, held)
-    if spot is None:
-        return False, f"no free space for the {held_type} on or in {receptacle}"
-    pos, quat = spot
-    _set_free_pose(sim, held, pos, quat)
-    _move_riders(sim, held)
-    for oid in (held, *sim.riders):
-        _set_held_physics(sim, oid, False)
-    sim.held, sim.riders = None, {}
-    sim.states[held].isPickedUp = False
-    _run(sim, PUT_SETTLE)
-    sim._cache = {}
-    if receptacle not in receptacle_chain(sim, held):  # it rolled or slid off: back into the hand
-        hold(sim, held)
+    before, riders, tried = _snapshot(sim), dict(sim.riders), []
+    for pos, quat in put_spots(sim, receptacle, held):
+        if len(tried) == PUT_TRIES:
+            break
+        if any(np.linalg.norm(pos - t) < PUT_APART for t in tried):
+            continue
+        tried.append(pos)
+        _set_free_pose(sim, held, pos, quat)
+        _move_riders(sim, held)
+        for oid in (held, *riders):
+            _set_held_physics(sim, oid, False)
+        sim.held, sim.riders = None, {}
+        sim.states[held].isPickedUp = False
+        _run(sim, PUT_SETTLE)
         sim._cache = {}
-        return False, f"the {held_type} does not stay on or in {receptacle}"
-    _after_put(sim, held, receptacle)
-    return True, ""
+        if receptacle in receptacle_chain(sim, held):
+            _after_put(sim, held, receptacle)
+            return True, ""
+        _restore(sim, before)  # it rolled or slid off: back into the hand as it was
+        sim.held, sim.riders = held, riders
+        sim.states[held].isPickedUp = True
+        for oid in (held, *riders):
+            _set_held_physics(sim, oid, True)
+        sim._cache = {}
+    if not tried:
+        return False, f"no free space for the {held_type} on or in {receptacle}"
+    return False, f"the {held_type} does not stay on or in {receptacle}"
 
 
-def _free_spot(sim: Simulator, receptacle: str, held: str):
-    """A position (bottom centre) and orientation for the held object on a surface of ``receptacle``.
+def _snapshot(sim: Simulator) -> tuple:
+    d = sim.data
+    return d.time, d.qpos.copy(), d.qvel.copy(), d.act.copy(), d.ctrl.copy(), d.qacc_warmstart.copy()
+
+
+def _restore(sim: Simulator, snapshot: tuple) -> None:
+    d = sim.data
+    d.time = snapshot[0]
+    for field, saved in zip((d.qpos, d.qvel, d.act, d.ctrl, d.qacc_warmstart), snapshot[1:]):
+        field[:] = saved
+    mujoco.mj_forward(sim.built.model, d)
+
+
+def put_spots(sim: Simulator, receptacle: str, held: str):
+    """Positions (bottom centre) and orientations for ``held`` (in the hand, or not yet) on the
+    surfaces of ``receptacle``, best first (:func:`moca_sim.scene.free_space.free_spots` among the solid geoms as they are now).
 
     Surfaces are tried nearest the camera first (the shelf the agent looks at, not the one at its
-    feet), candidates on each its centre first; one is free when the object's box there overlaps
-    no solid geom but the receptacle's own (and what carries it): no other object, no appliance
-    standing there, no wall. Where only objects already in the receptacle are in the way (a bin
-    with a sponge in it), the object may lie on top of them if it still fits under the surface's
-    clearance.
+    feet). A spot is free when the object's box there overlaps no solid geom but the receptacle's
+    own (and what carries it): no other object, no appliance standing there, no wall. Only where
+    no spot of any surface is free, spots on top of what already lies within walls (a bin with a
+    sponge in it, a full drawer) are offered; on an open surface (a burner with a pan on it)
+    nothing is stacked.
     """
-    w, d, h = sim.spec.instance(held).size
-    rng = np.random.default_rng([sim.steps, sim.built.instance_index(receptacle)])
+    size = sim.spec.instance(held).size
     built, model = sim.built, sim.built.model
     bearers = {receptacle, *receptacle_chain(sim, receptacle)} if receptacle in built.free_qpos else {receptacle}
     skip = np.array([built.instance_index(o) for o in bearers | {held}])
@@ -177,30 +207,13 @@ def _free_spot(sim: Simulator, receptacle: str, held: str):
     eye = sim.pose.eye(sim.config.eye_height)
     frames = [(info, *surface_frame(sim, info)) for info in sim.built.surfaces if info.object_id == receptacle]
     frames.sort(key=lambda f: float(np.linalg.norm(f[1] - eye)))
-    for stack in (False, True):  # on top of what is already there only where nowhere else is free
+    for stack in (False, True):
         for info, center, xmat in frames:
-            s = info.surface
-            base = np.arctan2(xmat[1, 0], xmat[0, 0])
-            if not s.takes((w, d, h)):
+            if stack and not (info.surface.walled or info.surface.enclosed):
                 continue
-            hx, hy = max(0.0, s.half[0] - w / 2), max(0.0, s.half[1] - d / 2)
-            for k in range(32):
-                local = np.zeros(2) if k == 0 else rng.uniform([-hx, -hy], [hx, hy])
-                world = center + xmat @ np.array([local[0], local[1], 0.0])
-                for turn in (0.0, np.pi, np.pi / 2, -np.pi / 2):  # a pan's handle may have to point away
-                    yaw = base + turn
-                    c, sn = abs(np.cos(yaw)), abs(np.sin(yaw))
-                    half = np.array([c * w / 2 + sn * d / 2, sn * w / 2 + c * d / 2])
-                    box_lo = np.array([*(world[:2] - half), world[2] + 0.002])
-                    box_hi = np.array([*(world[:2] + half), world[2] + (s.clearance if stack else h)])
-                    column = np.all((lo < box_hi - 0.005) & (hi > box_lo + 0.005), axis=1)
-                    below = column & stackable if stack else np.zeros_like(column)
-                    floor = float(hi[below].max()) if below.any() else world[2]
-                    blocked = column & ~below & (lo[:, 2] < floor + h - 0.005) & (hi[:, 2] > floor + 0.005)
-                    if floor + h <= world[2] + s.clearance and not blocked.any():
-                        quat = np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
-                        return np.array([world[0], world[1], floor + 0.003]), quat
-    return None
+            yaw = float(np.arctan2(xmat[1, 0], xmat[0, 0]))
+            for pos, turn in free_spots(info.surface, center, yaw, size, lo, hi, stackable if stack else None):
+                yield pos + [0.0, 0.0, 0.003], np.array([np.cos(turn / 2), 0.0, 0.0, np.sin(turn / 2)])
 
 
 def _after_put(sim: Simulator, obj: str, receptacle: str) -> None:

@@ -14,6 +14,9 @@ if TYPE_CHECKING:
 
 #: How far below a surface an object's bottom may be, and above it, to count as resting on it.
 REST_BELOW, REST_ABOVE = 0.03, 0.06
+#: How much lower (m) than an object's bottom a receptacle's own bottom must be to be under it: less than
+#: the 5–7 mm floor of a box a mug stands in, more than two things side by side on one counter differ by.
+BOTTOM_BELOW = 0.002
 
 
 def geom_boxes(sim: Simulator, geoms: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -57,7 +60,7 @@ def resting_on(sim: Simulator, object_id: str, boxes: tuple[np.ndarray, np.ndarr
     bottom = lo[sim.built.instance_index(object_id), 2]
     best, best_z = None, -np.inf
     for info in sim.built.surfaces:
-        above = lo[sim.built.instance_index(info.object_id), 2] > bottom - 0.005  # a towel hangs below its bar
+        above = lo[sim.built.instance_index(info.object_id), 2] > bottom - BOTTOM_BELOW  # a towel hangs below its bar
         if info.object_id == object_id or (above and not info.surface.bar):
             continue
         center, xmat = surface_frame(sim, info)

@@ -3,9 +3,10 @@
 :func:`sample_episode` draws a task valid in a room type (:func:`sampler.sample_task`), asks the
 generator for the scene's floor plan populated with what the task needs (1–4 copies of the
 object, at least 2 for pick_two; a knife; the movable receptacle), and draws the agent's start.
-A draw whose scene lacks a fixture the task names (a floor plan without a desk lamp, say), or
-whose receptacles cannot physically take its object (a cloth larger than the sink basin), is
-drawn again from the next sub-seed, so an episode is still a pure function of its inputs.
+A draw whose scene lacks a fixture the task names (a floor plan without a desk lamp, say), whose
+goal already holds as it starts, or whose receptacles cannot physically take its object (a
+cloth larger than the sink basin) is drawn again from the next sub-seed, so an episode is still
+a pure function of its inputs.
 """
 
 from __future__ import annotations
@@ -15,18 +16,20 @@ from dataclasses import dataclass
 import numpy as np
 
 from moca_sim.catalog.classes import check_room_type
+from moca_sim.catalog.shapes.registry import make_shape
 from moca_sim.errors import InvalidValueError
 from moca_sim.scene import generate_scene
+from moca_sim.scene.free_space import free_spots
+from moca_sim.scene.geometry import footprint, to_world
 from moca_sim.scene.spec import SceneSpec
+from moca_sim.tasks.goals import goal_conditions, initial_metadata
 from moca_sim.tasks.sampler import sample_task, scene_supports, task_requirements
 from moca_sim.tasks.types import Task
 
 #: How many task draws an episode may take before a floor plan is declared unable to host one.
 MAX_DRAWS = 50
-#: Free surface area a put needs, as a multiple of the object's footprint: spots are drawn at random,
-#: and appliances standing on a counter are not counted as taking room (3.0 halves the expert's
-#: discards against 1.5, measured by tools/bench_generate.py).
-FREE_MARGIN = 3.0
+#: How much wider and deeper (m) than it is an object must find room, for where the physics settles things.
+SLACK = 0.02
 
 
 @dataclass(frozen=True)
@@ -54,7 +57,7 @@ def sample_episode(room_type: str, scene_seed: int, trial_seed: int, style_split
             spec = generate_scene(room_type, scene_seed, style_split, require=need, objects_seed=int(rng.integers(2**31)))
         except InvalidValueError:  # this floor plan cannot hold that many copies: draw another task
             continue
-        if scene_supports(task, spec) and receptacles_take(task, spec):
+        if scene_supports(task, spec) and not starts_done(task, spec) and receptacles_take(task, spec):
             return Episode(task.check(room_type), spec, int(rng.integers(2**31)))
     raise InvalidValueError(f"no {task_type or 'task'} fits floor plan {room_type} {scene_seed} ({style_split}) "
                             f"in {MAX_DRAWS} draws")
@@ -66,38 +69,51 @@ _TREATED_IN = {"pick_clean_then_place_in_recep": "SinkBasin", "pick_heat_then_pl
                "pick_cool_then_place_in_recep": "Fridge"}
 
 
+def starts_done(task: Task, spec: SceneSpec) -> bool:
+    """Whether the scene starts with the task's goal satisfied (a mug already in the coffee machine):
+    such a task asks for nothing, and an agent that does nothing would succeed."""
+    return goal_conditions(task, initial_metadata(spec)).goal_satisfied
+
+
 def receptacles_take(task: Task, spec: SceneSpec) -> bool:
     """Whether the task's receptacles can physically take its objects as the scene starts.
 
-    Every copy of the object must fit, and find room among what already stands there, on some
-    instance of each receptacle it must go in (the final one, the sink basin, microwave or fridge
-    it is treated in, the movable one); the movable receptacle likewise on its final one; and for
-    pick_two, two copies on one receptacle (side by side, or one on the other inside walls).
+    Every copy of the object must find a free spot (:func:`moca_sim.scene.free_space.free_spots`,
+    the rule ``PutObject`` uses) among everything that stands there already, on some instance of
+    each receptacle it must go in: the final one, the sink basin, microwave or fridge it is
+    treated in, the movable one; the movable receptacle likewise on its final one; and for
+    pick_two, two copies side by side on one receptacle.
+    Every other object counts as staying where it is, whichever copy the expert takes, and the
+    object is ``SLACK`` wider and deeper than it is, for where the physics settles things.
     """
-    from moca_sim.catalog.shapes.registry import make_shape
+    boxes = _instance_boxes(spec)
 
-    def surfaces(inst):
-        shape = make_shape(inst.object_type, inst.size, inst.shape_seed)
-        return [*shape.surfaces, *(s for link in shape.links for s in link.surfaces)]
-
-    movers = {i.object_id for i in spec.objects if i.object_type in (task.object_target, task.mrecep_target)}
-
-    def room(holder, surface, size, count: int) -> bool:
-        """Whether ``count`` things of ``size`` find room on a holder beside what stands on it already."""
-        w, d, h = size
-        if not surface.takes(size):
-            return False
-        standing = [o for o in spec.objects if o.parent == holder.object_id and o.object_id not in movers]
-        occupied = sum(o.size[0] * o.size[1] for o in standing)
-        if count * w * d > 4 * surface.half[0] * surface.half[1]:  # it overhangs (a pan on a burner): alone, or stacked
-            stacked = (surface.enclosed or surface.walled) and count * h <= surface.clearance
-            return (count == 1 and not standing) or stacked
-        area = sum(4 * s.half[0] * s.half[1] for s in surfaces(holder) if s.takes(size))
-        return area - occupied >= FREE_MARGIN * count * w * d
+    def room(holder, thing, count: int) -> bool:
+        """Whether ``count`` things like ``thing`` find room on one surface of ``holder``."""
+        mounts, parent = {holder.object_id, thing.object_id}, holder.parent
+        while parent:  # what the holder is part of (a sink basin's sink) is around it, not in the way
+            mounts.add(parent)
+            parent = spec.instance(parent).parent
+        keep = np.array([i.object_id not in mounts for i in spec.instances])
+        size = (thing.size[0] + SLACK, thing.size[1] + SLACK, thing.size[2])
+        for surface, center, yaw in _surfaces(holder):
+            lo, hi = boxes[0][keep], boxes[1][keep]
+            for _ in range(count):  # side by side: one on another may fall off (a toilet paper roll)
+                spots = free_spots(surface, center, yaw, size, lo, hi)
+                if not spots:
+                    break
+                pos, turn = spots[0]
+                c, sn = abs(np.cos(turn)), abs(np.sin(turn))
+                half = np.array([c * size[0] + sn * size[1], sn * size[0] + c * size[1]]) / 2
+                lo = np.vstack([lo, [*(pos[:2] - half), pos[2]]])
+                hi = np.vstack([hi, [*(pos[:2] + half), pos[2] + size[2]]])
+            else:
+                return True
+        return False
 
     def fits(things, receptacle: str, count: int = 1) -> bool:
         holders = [i for i in spec.instances if i.object_type == receptacle]
-        return all(any(room(hd, s, t.size, count) for hd in holders for s in surfaces(hd)) for t in things)
+        return all(any(room(hd, t, count) for hd in holders) for t in things)
 
     objects = [i for i in spec.objects if i.object_type == task.object_target]
     chain = [_TREATED_IN.get(task.task_type), task.mrecep_target or task.parent_target]
@@ -108,3 +124,19 @@ def receptacles_take(task: Task, spec: SceneSpec) -> bool:
     if task.mrecep_target:
         return fits([i for i in spec.objects if i.object_type == task.mrecep_target], task.parent_target)
     return True
+
+
+def _instance_boxes(spec: SceneSpec) -> tuple[np.ndarray, np.ndarray]:
+    """World-axis boxes (low, high corners) of every instance of the scene, in ``spec.instances`` order."""
+    rects = [footprint(i.pos, i.yaw, i.size) for i in spec.instances]
+    lo = np.array([[r.x0, r.y0, i.pos[2]] for r, i in zip(rects, spec.instances)])
+    hi = np.array([[r.x1, r.y1, i.pos[2] + i.size[2]] for r, i in zip(rects, spec.instances)])
+    return lo, hi
+
+
+def _surfaces(inst) -> list[tuple]:
+    """An instance's surfaces with their world centres and frame yaws (radians), links closed."""
+    shape = make_shape(inst.object_type, inst.size, inst.shape_seed)
+    placed = [(s, (0.0, 0.0, 0.0)) for s in shape.surfaces] + [(s, link.anchor) for link in shape.links for s in link.surfaces]
+    return [(s, np.asarray(to_world(inst.pos, inst.yaw, tuple(a + b for a, b in zip(s.center, offset)))), np.radians(inst.yaw))
+            for s, offset in placed]

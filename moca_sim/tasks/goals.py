@@ -89,3 +89,20 @@ def goal_conditions(task: Task, metadata: dict) -> GoalProgress:
         placed_ids = {m["objectId"] for m in placed}
         s += any(p in placed_ids for o in in_mrecep for p in o["parentReceptacles"])
     return GoalProgress(int(s), total)
+
+
+def initial_metadata(spec) -> dict:
+    """The part of the metadata :func:`goal_conditions` reads, as a scene starts, from a SceneSpec alone:
+    each object's receptacle chain from the instances' parents, its initial toggle state, nothing
+    held, nothing seen yet, no object heated, cooled or cleaned."""
+    def chain(inst) -> list[str]:
+        out, parent = [], inst.parent
+        while parent and parent not in out:
+            out.append(parent)
+            parent = spec.instance(parent).parent
+        return out
+
+    objects = [{"objectId": i.object_id, "objectType": i.object_type, "parentReceptacles": chain(i) if i in spec.objects else [],
+                "isPickedUp": False, "isToggled": bool(i.state.get("isToggled", False)), "visible": False}
+               for i in spec.instances]
+    return {"objects": objects, **{record: [] for record in _RECORD.values()}}

@@ -45,6 +45,9 @@ def valid_tasks(room_type: str, task_type: str | None = None) -> tuple[Task, ...
             for sliced in (False, True):
                 if sliced and (get_class(name).sliced_form is None or not present & set(KNIVES)):
                     continue
+                if sliced and t == "pick_two_obj_and_place" and get_class(name).sliced_form == "EggCracked":
+                    # the expert places two pieces of one sliced object, and an egg cracks into one
+                    continue
                 out += _with_targets(t, name, sliced, receptacles, present)
     return tuple(out)
 

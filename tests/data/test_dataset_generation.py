@@ -124,7 +124,7 @@ def test_a_killed_run_resumes_to_the_same_files_as_an_uninterrupted_one(dataset,
 def test_bad_requests_are_clear_errors(dataset, tmp_path):
     with pytest.raises(UnknownNameError, match="valid_seen"):
         generate_dataset(tmp_path, {"validation": 1}, progress=False)
-    with pytest.raises(InvalidValueError, match="other options"):
+    with pytest.raises(InvalidValueError, match="other settings"):
         generate_dataset(dataset, COUNTS, options=GenerationOptions(width=64, height=64), progress=False)
     with pytest.raises(InvalidValueError, match="non-negative"):
         generate_dataset(tmp_path, {"train": -1}, progress=False)

@@ -90,10 +90,11 @@ def decal(center: Vec3, size: Vec3, material: str = "dark", **kw) -> Part:
 
 
 def vessel(name: str, diameter: float, height: float, x: float = 0.0, material: str = "primary") -> tuple[Part, Surface]:
-    """The open unit mesh ``name`` scaled to ``diameter`` × ``height`` at ``x``, and its inner floor."""
+    """The open unit mesh ``name`` scaled to ``diameter`` × ``height`` at ``x``, and its inner floor, within
+    the vessel's walls (what goes in must fit: a spatula longer than a pot is wide does not lie in it)."""
     floor_z, floor_r = VESSEL_FLOOR[name]
     half = 0.6 * floor_r * diameter
-    surface = Surface((x, 0.0, floor_z * height), (half, half), (1 - floor_z) * height)
+    surface = Surface((x, 0.0, floor_z * height), (half, half), (1 - floor_z) * height, walled=True)
     return mesh(name, (diameter, diameter, height), (x, 0.0, 0.0), material), surface
 
 
