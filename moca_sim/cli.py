@@ -143,6 +143,40 @@ def cmd_catalog(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_eval(args: argparse.Namespace) -> int:
+    from moca_sim.eval.runner import EvalSettings, evaluate, results_table
+
+    settings = EvalSettings(args.agent, str(Path(args.data)), args.split, args.seed, args.annotation, args.subgoals)
+    summary = evaluate(settings, args.out, args.workers, args.max_episodes, progress=not args.quiet)
+    print(results_table(summary))
+    run = summary["this_run"]
+    print(f"{run['episodes']} episodes in {run['seconds']} s with {run['workers']} worker(s) "
+          f"({run['episodes_per_minute']} per minute), {run['errors']} errors; results in {Path(args.out).resolve()}")
+    return 0 if not run["errors"] and not summary["missing"] else 1
+
+
+def cmd_viz(args: argparse.Namespace) -> int:
+    from moca_sim.eval.runner import episode_record
+    from moca_sim.viz.agent_plot import plot_agents
+    from moca_sim.viz.episode_video import episode_video
+
+    if args.compare:
+        summaries = {}
+        for folder in args.compare:
+            summary = json.loads((Path(folder) / "summary.json").read_text())
+            summaries[summary["agent"]] = summary
+        print(f"wrote {plot_agents(summaries, args.out, args.metric)}")
+        return 0
+    if not args.run:
+        raise MocaSimError("give --run DIR (an evaluation folder) to draw an episode, or --compare DIR ... to plot agents")
+    if not (Path(args.run) / "eval.json").exists():
+        raise MocaSimError(f"{args.run} is not an evaluation folder (no eval.json): give the --out of moca-sim eval")
+    settings = json.loads((Path(args.run) / "eval.json").read_text())
+    record = episode_record(args.run, args.episode)
+    print(f"wrote {episode_video(record, settings['data'], args.out, args.fps)}")
+    return 0
+
+
 def parser() -> argparse.ArgumentParser:
     """The ``moca-sim`` argument parser."""
     top = argparse.ArgumentParser(prog="moca-sim", description="moca_sim: ALFRED-style household scenes on MuJoCo.")
@@ -191,6 +225,37 @@ def parser() -> argparse.ArgumentParser:
                          "actions with their masks, and report the goal conditions reached (exit 1 if not all).")
     p.add_argument("--trial", required=True, help="a trial folder (holding traj_data.json)")
     p.set_defaults(func=cmd_replay)
+
+    p = verbs.add_parser("eval", help="evaluate an agent on a split with ALFRED's rules and metrics",
+                         description="Run an agent on every trial of --split of the dataset --data under ALFRED's leaderboard "
+                         "rules (1000 steps, 10 failed actions, Stop ends the episode) and write episodes.jsonl (one record "
+                         "per episode), summary.json and results.md (task and goal-condition success, path-length weighted, "
+                         "per task type) into --out. With --subgoals, ALFRED's subgoal evaluation (the expert up to each "
+                         "subgoal, then the agent) with navigation metrics for GotoLocation. An interrupted run resumes.")
+    p.add_argument("--agent", required=True, help="random, expert (expert replay, the ceiling) or package.module:factory")
+    p.add_argument("--data", required=True, help="dataset folder written by moca-sim generate")
+    p.add_argument("--split", required=True, choices=SPLITS, help="split to evaluate")
+    p.add_argument("--out", required=True, help="output folder (created, or resumed if it exists)")
+    p.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
+    p.add_argument("--seed", type=int, default=0, help="the agent's seed (default 0)")
+    p.add_argument("--annotation", type=int, default=0, help="which of a trial's language annotations the agent gets (default 0)")
+    p.add_argument("--max-episodes", type=int, default=None, help="evaluate only the first N trials of the split")
+    p.add_argument("--subgoals", action="store_true", help="subgoal evaluation instead of whole tasks")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_eval)
+
+    p = verbs.add_parser("viz", help="draw an evaluated episode as a video, or compare agents in a plot",
+                         description="With --run: re-simulate one episode of an evaluation folder and write an mp4 with the "
+                         "goal, the current instruction, each action and its outcome, the interaction mask over the frame "
+                         "and a top-down map of the room with the agent's path. With --compare: a PNG bar chart of several "
+                         "evaluation folders' success per task type.")
+    p.add_argument("--run", help="an evaluation folder (moca-sim eval --out)")
+    p.add_argument("--episode", default="0", help="the episode: its index in the split or its task_id (default 0)")
+    p.add_argument("--compare", nargs="+", metavar="DIR", help="evaluation folders to compare in one plot")
+    p.add_argument("--metric", default="success_rate", help="metric to plot with --compare (default success_rate)")
+    p.add_argument("--fps", type=float, default=4, help="video frames per second (default 4)")
+    p.add_argument("--out", required=True, help="output file (.mp4 for --run, .png for --compare)")
+    p.set_defaults(func=cmd_viz)
 
     p = verbs.add_parser("rollout", help="run a list of actions in a scene and write frames, a video and a log",
                          description="Reset the simulator on a scene, run the comma-separated --actions (navigation "

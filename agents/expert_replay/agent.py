@@ -1,0 +1,44 @@
+"""The expert-replay agent: it plays back the trial's expert demonstration, then stops.
+
+It is privileged by construction (it reads the expert's low-level actions and ground-truth masks
+from the trial's ``traj_data.json``, or for a test split from ``answers/``), so it is the upper
+bound a results table is read against: it must reach every goal, which checks that the harness,
+the files and the simulator agree. In subgoal evaluation it continues from the subgoal it is
+started at.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from moca_sim.data.rle import decode_mask
+from moca_sim.errors import InvalidValueError
+from moca_sim.eval.agent import AgentAction, EpisodeStart, Observation
+
+
+class ExpertReplayAgent:
+    """Replays the expert's actions and masks of the trial it is reset on."""
+
+    def __init__(self, seed: int = 0, data: Path | None = None):
+        self.data = data
+        self.actions: list[dict] = []
+        self.next = 0
+
+    def reset(self, start: EpisodeStart) -> None:
+        traj = json.loads((start.trial / "traj_data.json").read_text())
+        if "plan" not in traj:  # a test split: the expert's actions are kept with the answers
+            if self.data is None:
+                raise InvalidValueError("the expert-replay agent needs the dataset folder (data=) for a test split")
+            traj = json.loads((self.data / "answers" / start.split / start.trial.name / "traj_data.json").read_text())
+        self.actions = traj["plan"]["low_actions"]
+        self.shape = start.frame_size
+        self.next = next((k for k, a in enumerate(self.actions) if a["high_idx"] >= start.subgoal), len(self.actions))
+
+    def act(self, observation: Observation) -> AgentAction:
+        if self.next >= len(self.actions):
+            return AgentAction("Stop")
+        low = self.actions[self.next]
+        self.next += 1
+        args = low["discrete_action"]["args"]
+        return AgentAction(low["api_action"]["action"], decode_mask(args["mask"], self.shape) if args else None)

@@ -1,0 +1,89 @@
+"""The agent protocol: what an outside agent implements to be evaluated, and how agents are named.
+
+An agent sees what an ALFRED agent sees and nothing else: at the start of an episode the goal
+statement and the step-by-step instructions (:class:`EpisodeStart`); at every step the egocentric
+RGB frame and whether its last action succeeded (:class:`Observation`). It answers with an
+action name and, for an interaction, a boolean mask over the frame (:class:`AgentAction`); the
+simulator picks the object under the mask by ALFRED's rule. ``Stop`` ends the episode.
+
+Agents are named on the command line as ``random``, ``expert`` (the built-in baselines) or
+``package.module:factory`` for any other; a factory is called as ``factory(seed=..., data=...)``.
+"""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from moca_sim.errors import InvalidValueError
+
+
+@dataclass(frozen=True)
+class EpisodeStart:
+    """What an agent is told before its first step.
+
+    ``trial`` is the trial's folder (an agent may read its language from there too; the built-in
+    expert-replay baseline reads the expert's actions, which is why it is the ceiling, not an
+    agent); ``subgoal`` is the instruction an agent starts at (0, or k in subgoal evaluation,
+    after the expert has done the ones before, see :meth:`Agent.observe_expert`).
+    """
+
+    task_id: str
+    goal: str
+    instructions: tuple[str, ...]
+    frame_size: tuple[int, int]
+    trial: Path
+    split: str
+    subgoal: int = 0
+
+
+@dataclass(frozen=True)
+class Observation:
+    """One step's view: the RGB frame (H, W, 3 uint8), the step count, and the last action's outcome."""
+
+    rgb: np.ndarray
+    step: int
+    last_action: str | None = None
+    last_action_success: bool = True
+    error_message: str = ""
+
+
+@dataclass(frozen=True)
+class AgentAction:
+    """An action name (ALFRED's or an alias) and, for an interaction, a boolean mask over the frame."""
+
+    action: str
+    mask: np.ndarray | None = None
+
+
+@runtime_checkable
+class Agent(Protocol):
+    """An agent the harness can drive. ``observe_expert`` is optional: in subgoal evaluation it is
+    called for each expert step before the agent takes over, so that a recurrent agent can follow."""
+
+    def reset(self, start: EpisodeStart) -> None: ...
+
+    def act(self, observation: Observation) -> AgentAction: ...
+
+
+BUILT_IN = {"random": "agents.random_agent:RandomAgent", "expert": "agents.expert_replay:ExpertReplayAgent"}
+
+
+def load_agent(name: str, seed: int = 0, data: str | Path | None = None) -> Agent:
+    """The agent called ``name``: ``random``, ``expert`` or ``package.module:factory``."""
+    target = BUILT_IN.get(name, name)
+    module_name, sep, attr = target.partition(":")
+    if not sep or not module_name or not attr:
+        raise InvalidValueError(f"unknown agent {name!r}: use one of {', '.join(BUILT_IN)} or 'package.module:factory'")
+    try:
+        factory = getattr(importlib.import_module(module_name), attr)
+    except (ImportError, AttributeError) as e:
+        raise InvalidValueError(f"agent {name!r}: cannot load {target} ({e})") from e
+    agent = factory(seed=seed, data=None if data is None else Path(data))
+    if not isinstance(agent, Agent):
+        raise InvalidValueError(f"agent {name!r}: {target} made a {type(agent).__name__}, which has no reset() and act()")
+    return agent

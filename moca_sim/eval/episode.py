@@ -1,0 +1,291 @@
+"""One evaluation episode under ALFRED's leaderboard rules, and subgoal evaluation.
+
+:func:`run_episode` resets the simulator where the trial's expert started, tells the agent the
+goal and the instructions, and steps it: at most ``MAX_STEPS`` actions, at most ``MAX_FAILS``
+failed ones, ``Stop`` ends it (ALFRED's ``eval_task.py``: ``Stop`` is not a step). An unknown
+action or a malformed mask is a failed step with a message, never a crash of the run. The
+record it returns says what happened step by step and how many of the task's goal conditions
+hold at the end (:func:`moca_sim.tasks.goals.goal_conditions`, the one definition).
+
+:func:`run_subgoal` is ALFRED's ``eval_subgoals.py``: the expert's actions up to subgoal ``k`` are
+replayed (the agent may watch them), then the agent acts until subgoal ``k`` is done
+(:class:`SubgoalCheck`) or the limits are hit.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from moca_sim.data.rle import decode_mask, encode_mask
+from moca_sim.data.trajectory import load_episode
+from moca_sim.errors import InvalidValueError, MocaSimError
+from moca_sim.eval.agent import Agent, AgentAction, EpisodeStart, Observation
+from moca_sim.expert.navigation import shortest_actions
+from moca_sim.sim.actions import INTERACTION, STOP, canonical_action
+from moca_sim.sim.agent import AgentPose
+from moca_sim.sim.metadata import receptacle_chain
+from moca_sim.sim.simulator import Simulator
+from moca_sim.sim.slicing import class_of
+from moca_sim.tasks.episode import Episode
+from moca_sim.tasks.goals import goal_conditions
+
+MAX_STEPS = 1000  # ALFRED's leaderboard: at most this many actions
+MAX_FAILS = 10  # ... and at most this many failed ones
+GOTO_STEPS = 3  # a GotoLocation is done when fewer than this many shortest-path actions remain (ALFRED)
+
+
+@dataclass(frozen=True)
+class EvalTrial:
+    """A trial as the harness needs it: the agent's view (language) and the answers (task, expert plan).
+
+    For a test split the answers come from ``answers/<split>/<trial>/``, which agents never see.
+    """
+
+    folder: Path
+    rel: str
+    split: str
+    traj: dict
+    answers: dict
+    episode: Episode
+    start: AgentPose
+
+    @property
+    def task_id(self) -> str:
+        return self.traj["task_id"]
+
+    @property
+    def expert_actions(self) -> list[dict]:
+        return self.answers["plan"]["low_actions"]
+
+    @property
+    def subgoals(self) -> list[dict]:
+        return self.answers["plan"]["high_pddl"]
+
+    @property
+    def frame_size(self) -> tuple[int, int]:
+        h, w = self.answers["moca_sim"]["frame_size"]
+        return int(h), int(w)
+
+    def start_for(self, annotation: int, subgoal: int = 0) -> EpisodeStart:
+        anns = self.traj["turk_annotations"]["anns"]
+        ann = anns[annotation % len(anns)]
+        return EpisodeStart(self.task_id, ann["task_desc"], tuple(ann["high_descs"]), self.frame_size, self.folder,
+                            self.split, subgoal)
+
+
+def load_trial(data: Path, folder: Path, split: str) -> EvalTrial:
+    """Read a trial folder of dataset ``data`` (and, for a test split, its answers)."""
+    traj = json.loads((folder / "traj_data.json").read_text())
+    answers = traj
+    if "plan" not in traj:
+        path = data / "answers" / split / folder.name / "traj_data.json"
+        if not path.exists():
+            raise InvalidValueError(f"{folder} is a test-split trial and {path} (its answers) is missing")
+        answers = json.loads(path.read_text())
+    episode, start = load_episode(answers)
+    return EvalTrial(folder, str(folder.relative_to(data)), split, traj, answers, episode, start)
+
+
+class SubgoalCheck:
+    """Whether each of a trial's expert subgoals is done in the current state (ALFRED's subgoal tests).
+
+    GotoLocation: fewer than ``GOTO_STEPS`` shortest-path actions from the expert's pose at its end.
+    PickupObject: an object of the class is in the hand. PutObject: one that was not there when
+    the subgoal began (:meth:`begin`) is in or on the expert's receptacle, not in the hand. Heat/Cool/CleanObject: one was heated / cooled / cleaned and
+    is in the hand again (the macro ends by picking it up). SliceObject: one of the class is
+    sliced. ToggleObject: one of the class is on.
+    """
+
+    def __init__(self, subgoals: list[dict]):
+        self.subgoals = subgoals
+        self._already: dict[int, set[str]] = {}
+
+    def begin(self, sim: Simulator, k: int) -> None:
+        """Note the state as subgoal ``k`` begins: what a PutObject finds in its receptacle already
+        (the first of two apples) does not count as put."""
+        planner = self.subgoals[k]["planner_action"]
+        if self.subgoals[k]["discrete_action"]["action"] == "PutObject":
+            cls = class_of(planner["objectId"])
+            self._already[k] = {o for o in sim.built.free_qpos
+                                if class_of(o) == cls and planner["receptacleObjectId"] in receptacle_chain(sim, o)}
+
+    def goal_pose(self, k: int) -> AgentPose:
+        """The expert's pose at the end of GotoLocation ``k``."""
+        _, i, j, rot, horizon = self.subgoals[k]["planner_action"]["location"].split("|")
+        return AgentPose((int(i), int(j)), int(rot) * 90, int(horizon))
+
+    def done(self, sim: Simulator, k: int) -> bool:
+        sub = self.subgoals[k]
+        action, planner = sub["discrete_action"]["action"], sub["planner_action"]
+        if action == "GotoLocation":
+            path = shortest_actions(sim.grid, sim.pose, self.goal_pose(k))
+            return path is not None and len(path) < GOTO_STEPS
+        cls = class_of(planner["objectId"])
+        held = sim.held is not None and class_of(sim.held) == cls
+        of_class = [o for o in sim.built.free_qpos if class_of(o) == cls]
+        if action == "PickupObject":
+            return held
+        if action == "PutObject":
+            already = self._already.get(k, set())
+            return any(o != sim.held and o not in already and planner["receptacleObjectId"] in receptacle_chain(sim, o)
+                       for o in of_class)
+        record = {"HeatObject": sim.states.heated, "CoolObject": sim.states.cooled, "CleanObject": sim.states.cleaned}
+        if action in record:
+            return held and sim.held in record[action]
+        if action == "SliceObject":
+            return any(sim.states[o].isSliced for o in sim.built.free_qpos if class_of(o).startswith(cls))
+        if action == "ToggleObject":
+            return any(sim.states[o].isToggled for o in sim.built.object_ids if class_of(o) == cls)
+        raise InvalidValueError(f"subgoal {k} has an unknown action {action!r}")
+
+
+@dataclass
+class _Stepper:
+    """Drives an agent through the simulator under the episode limits, recording every action."""
+
+    sim: Simulator
+    agent: Agent
+    max_steps: int
+    max_fails: int
+    on_step: Callable[[dict], None] | None = None  # called with each record as it is taken
+    actions: list[dict] = field(default_factory=list)
+    failures: int = 0
+    end: str = ""
+
+    def observation(self, last: dict | None) -> Observation:
+        if last is None:
+            return Observation(self.sim.rgb(), len(self.actions))
+        return Observation(self.sim.rgb(), len(self.actions), last["action"], last["success"], last["error"])
+
+    def step(self) -> dict | None:
+        """One agent action (None once the episode has ended: Stop or a limit)."""
+        if len(self.actions) >= self.max_steps:
+            self.end = "max_steps"
+            return None
+        reply = self.agent.act(self.observation(self.actions[-1] if self.actions else None))
+        record = self._apply(reply)
+        if record is None:
+            self.end = "stop"
+            return None
+        self.actions.append(record)
+        if self.on_step is not None:
+            self.on_step(record)
+        if not record["success"]:
+            self.failures += 1
+            if self.failures >= self.max_fails:
+                self.end = "max_fails"
+                return None
+        return record
+
+    def _apply(self, reply) -> dict | None:
+        sim = self.sim
+        name, mask = (reply.action, reply.mask) if isinstance(reply, AgentAction) else (reply, None)
+        try:
+            action = canonical_action(str(name))
+            if action == STOP:
+                return None
+            if action in INTERACTION:
+                if mask is None:
+                    raise InvalidValueError(f"{action} needs a mask")
+                mask = np.asarray(mask)
+                if mask.dtype != bool:
+                    raise InvalidValueError(f"the mask must be boolean, got {mask.dtype}")
+            elif mask is not None:
+                raise InvalidValueError(f"{action} takes no mask")
+            ev = sim.step(action, mask=mask)
+        except (MocaSimError, ValueError, TypeError) as e:  # the agent's mistake: a failed step, not a crash
+            return {"action": str(name), "success": False, "error": f"invalid action: {e}", "mask": None, "target": None,
+                    "pose": pose_record(sim.pose)}
+        return {"action": action, "success": ev.last_action_success, "error": ev.error_message,
+                "mask": encode_mask(mask) if mask is not None else None, "target": ev.target, "pose": pose_record(ev.pose)}
+
+
+def pose_record(pose: AgentPose) -> list[int]:
+    """A pose as episode records write it: [i, j, rotation, horizon]."""
+    return [pose.cell[0], pose.cell[1], pose.rotation, pose.horizon]
+
+
+def run_episode(sim: Simulator, agent: Agent, trial: EvalTrial, annotation: int = 0, max_steps: int = MAX_STEPS,
+                max_fails: int = MAX_FAILS) -> dict:
+    """Evaluate ``agent`` on one trial; its record (see the module docstring and docs/evaluation.md)."""
+    t0 = time.perf_counter()
+    sim.reset(trial.episode.spec, pose=trial.start)
+    check = SubgoalCheck(trial.subgoals)
+    agent.reset(trial.start_for(annotation))
+    current = 0  # the first expert subgoal not yet done, for pictures of "the current instruction"
+
+    def track(record: dict) -> None:
+        nonlocal current
+        while current < len(trial.subgoals) and check.done(sim, current):
+            current += 1
+            if current < len(trial.subgoals):
+                check.begin(sim, current)
+        record["subgoal"] = current
+
+    check.begin(sim, 0)
+
+    stepper = _Stepper(sim, agent, max_steps, max_fails, track)
+    while stepper.step() is not None:
+        pass
+    progress = goal_conditions(trial.episode.task, sim.metadata())
+    return {
+        "trial": trial.rel, "task_id": trial.task_id, "task_type": trial.episode.task.task_type, "split": trial.split,
+        "annotation": annotation, "success": progress.goal_satisfied, "goal_satisfied": progress.satisfied,
+        "goal_total": progress.total, "expert_length": len(trial.expert_actions), "steps": len(stepper.actions),
+        "failures": stepper.failures, "end": stepper.end, "start": pose_record(trial.start), "actions": stepper.actions,
+        "seconds": round(time.perf_counter() - t0, 2),
+    }
+
+
+def replay_expert(sim: Simulator, trial: EvalTrial, upto: int, agent: Agent | None = None) -> int:
+    """Reset and replay the expert's actions of the subgoals before ``upto``; the number replayed.
+
+    An agent with an ``observe_expert(observation, action)`` method sees each frame and the
+    expert's action on it, as ALFRED's subgoal evaluation feeds the expert's trajectory in.
+    """
+    sim.reset(trial.episode.spec, pose=trial.start)
+    h, w = trial.frame_size
+    watch = getattr(agent, "observe_expert", None)
+    done = 0
+    for k, low in enumerate(trial.expert_actions):
+        if low["high_idx"] >= upto:
+            break
+        action, args = low["api_action"]["action"], low["discrete_action"]["args"]
+        mask = decode_mask(args["mask"], (h, w)) if args else None
+        if watch is not None:
+            watch(Observation(sim.rgb(), k), AgentAction(action, mask))
+        ev = sim.step(action, mask=mask)
+        if not ev.last_action_success:
+            raise MocaSimError(f"{trial.rel}: expert step {k} {action} failed on replay: {ev.error_message}")
+        done += 1
+    return done
+
+
+def run_subgoal(sim: Simulator, agent: Agent, trial: EvalTrial, k: int, annotation: int = 0,
+                max_steps: int = MAX_STEPS, max_fails: int = MAX_FAILS) -> dict:
+    """ALFRED's subgoal evaluation of subgoal ``k``: its record (success, steps, the expert's length of it,
+    and for a GotoLocation the cells the agent stood on and the goal cell, for the navigation metrics)."""
+    check = SubgoalCheck(trial.subgoals)
+    agent.reset(trial.start_for(annotation, subgoal=k))
+    replay_expert(sim, trial, k, agent)
+    check.begin(sim, k)
+    stepper = _Stepper(sim, agent, max_steps, max_fails)
+    cells = [list(sim.pose.cell)]
+    success = check.done(sim, k)
+    while not success and stepper.step() is not None:
+        cells.append(list(sim.pose.cell))
+        success = check.done(sim, k)
+    action = trial.subgoals[k]["discrete_action"]["action"]
+    record = {"trial": trial.rel, "task_id": trial.task_id, "split": trial.split, "subgoal_index": k, "subgoal": action,
+              "success": success, "steps": len(stepper.actions),
+              "expert_length": max(1, sum(1 for low in trial.expert_actions if low["high_idx"] == k)),
+              "failures": stepper.failures, "actions": stepper.actions}
+    if action == "GotoLocation":
+        record.update(path=cells, goal_cell=list(check.goal_pose(k).cell))
+    return record

@@ -1,0 +1,245 @@
+"""ALFRED's metrics, implemented once, as pure functions on plain records.
+
+Episodes (``models/eval/eval_task.py``, ``leaderboard.py``): success, goal-condition success and
+their path-length-weighted forms, with the weight ``min(1, L*/t)`` for an expert of ``L*`` low
+actions and an agent that took ``t`` steps. Over a split, success is a mean, goal-condition success
+is pooled (Σ satisfied / Σ total) and the weighted rates are weighted by ``L*``
+(``Σ s·L* / Σ L*``). Subgoal evaluation (``eval_subgoals.py``) uses the same weighting per subgoal.
+
+Navigation (R2R, CVDN): geodesic distances on the navigation grid give the navigation error, success
+and oracle success within a radius, SPL and goal progress.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from itertools import pairwise
+from numbers import Integral
+from typing import TYPE_CHECKING, TypedDict
+
+if TYPE_CHECKING:
+    from moca_sim.scene.navgrid import NavGrid
+
+Cell = tuple[int, int]
+
+
+def path_weight(expert_length: int, steps: int) -> float:
+    """ALFRED's path-length weight ``min(1, L*/t)`` (``t`` taken as at least 1)."""
+    return min(1.0, expert_length / max(steps, 1))
+
+
+def _weighted_rate(values: Sequence[float], lengths: Sequence[int]) -> float:
+    """ALFRED's split-level weighting of per-episode values: ``Σ v·L* / Σ L*``."""
+    return sum(v * n for v, n in zip(values, lengths)) / sum(lengths)
+
+
+def _check_lengths(expert_length: int, steps: int) -> None:
+    if expert_length < 1:
+        raise ValueError(f"expert_length must be at least 1, got {expert_length}")
+    if steps < 0:
+        raise ValueError(f"steps must be non-negative, got {steps}")
+
+
+@dataclass(frozen=True)
+class EpisodeScore:
+    """One evaluated episode: task type, success, goal conditions met of all, L* and agent steps t."""
+
+    task_type: str
+    success: bool
+    goal_satisfied: int
+    goal_total: int
+    expert_length: int
+    steps: int
+
+    def __post_init__(self) -> None:
+        if not 0 <= self.goal_satisfied <= self.goal_total or self.goal_total < 1:
+            raise ValueError(f"goal conditions {self.goal_satisfied}/{self.goal_total} are not a valid count")
+        _check_lengths(self.expert_length, self.steps)
+
+    @classmethod
+    def from_record(cls, record: Mapping) -> EpisodeScore:
+        """Read an episode record (e.g. a JSONL line) with keys named as the fields."""
+        keys = ("task_type", "success", "goal_satisfied", "goal_total", "expert_length", "steps")
+        missing = [k for k in keys if k not in record]
+        if missing:
+            raise ValueError(f"episode record lacks {missing}")
+        return cls(
+            task_type=str(record["task_type"]),
+            success=bool(record["success"]),
+            goal_satisfied=int(record["goal_satisfied"]),
+            goal_total=int(record["goal_total"]),
+            expert_length=int(record["expert_length"]),
+            steps=int(record["steps"]),
+        )
+
+    @property
+    def goal_condition_ratio(self) -> float:
+        """Goal-condition success of the episode: satisfied / total."""
+        return self.goal_satisfied / self.goal_total
+
+    @property
+    def path_weight(self) -> float:
+        """``min(1, L*/t)``."""
+        return path_weight(self.expert_length, self.steps)
+
+    @property
+    def plw_success(self) -> float:
+        """ALFRED's ``s = success × min(1, L*/t)``."""
+        return float(self.success) * self.path_weight
+
+    @property
+    def plw_goal_condition(self) -> float:
+        """ALFRED's ``gc = goal_condition_ratio × min(1, L*/t)``."""
+        return self.goal_condition_ratio * self.path_weight
+
+
+def _episode_rates(scores: Sequence[EpisodeScore]) -> dict:
+    lengths = [s.expert_length for s in scores]
+    return {
+        "episodes": len(scores),
+        "success_rate": sum(s.success for s in scores) / len(scores),
+        "goal_condition_rate": sum(s.goal_satisfied for s in scores) / sum(s.goal_total for s in scores),
+        "plw_success_rate": _weighted_rate([s.plw_success for s in scores], lengths),
+        "plw_goal_condition_rate": _weighted_rate([s.plw_goal_condition for s in scores], lengths),
+    }
+
+
+def summarize(scores: Sequence[EpisodeScore]) -> dict:
+    """A split's metrics as ALFRED's leaderboard computes them, overall and per task type.
+
+    ``success_rate`` = mean success; ``goal_condition_rate`` = Σ satisfied / Σ total (pooled, not a
+    mean of ratios); ``plw_success_rate`` = Σ s·L* / Σ L*; ``plw_goal_condition_rate`` = Σ gc·L* / Σ L*;
+    ``episodes``; and ``per_task_type`` mapping each task type (sorted) to the same rates.
+    """
+    if not scores:
+        raise ValueError("summarize needs at least one episode score")
+    by_type: dict[str, list[EpisodeScore]] = {}
+    for s in scores:
+        by_type.setdefault(s.task_type, []).append(s)
+    out = _episode_rates(scores)
+    out["per_task_type"] = {t: _episode_rates(by_type[t]) for t in sorted(by_type)}
+    return out
+
+
+@dataclass(frozen=True)
+class SubgoalScore:
+    """One subgoal-evaluation attempt: subgoal type, success, the subgoal's expert low actions and agent steps."""
+
+    subgoal: str
+    success: bool
+    expert_length: int
+    steps: int
+
+    def __post_init__(self) -> None:
+        _check_lengths(self.expert_length, self.steps)
+
+    @property
+    def plw_success(self) -> float:
+        """``success × min(1, L*/t)`` with the subgoal's own L*."""
+        return float(self.success) * path_weight(self.expert_length, self.steps)
+
+
+def summarize_subgoals(scores: Sequence[SubgoalScore]) -> dict[str, dict]:
+    """Per subgoal type (sorted): ``episodes``, ``success_rate`` (mean) and ``plw_success_rate`` (Σ s·L* / Σ L*)."""
+    if not scores:
+        raise ValueError("summarize_subgoals needs at least one subgoal score")
+    by_type: dict[str, list[SubgoalScore]] = {}
+    for s in scores:
+        by_type.setdefault(s.subgoal, []).append(s)
+    out = {}
+    for name in sorted(by_type):
+        group = by_type[name]
+        out[name] = {
+            "episodes": len(group),
+            "success_rate": sum(s.success for s in group) / len(group),
+            "plw_success_rate": _weighted_rate([s.plw_success for s in group], [s.expert_length for s in group]),
+        }
+    return out
+
+
+def _goal_set(goal_cells: Cell | Iterable[Cell]) -> set[Cell]:
+    """One cell ``(i, j)`` or a collection of cells, as a set of cells."""
+    if isinstance(goal_cells, tuple) and len(goal_cells) == 2 and all(isinstance(v, Integral) for v in goal_cells):
+        return {goal_cells}
+    return {tuple(c) for c in goal_cells}
+
+
+def geodesic_distances(grid: NavGrid, goal_cells: Cell | Iterable[Cell]) -> dict[Cell, float]:
+    """Geodesic distance in metres from every grid cell that can reach the goal to the nearest goal cell.
+
+    Multi-source breadth-first search over 4-neighbour grid moves; distance = hops × ``grid.step``.
+    ``goal_cells`` is one cell or several (any of them counts as the goal).
+    """
+    goals = _goal_set(goal_cells)
+    if not goals:
+        raise ValueError("goal_cells is empty")
+    for g in sorted(goals):
+        if g not in grid:
+            raise ValueError(f"goal cell {g} is not on the navigation grid")
+    hops = dict.fromkeys(goals, 0)
+    queue = deque(sorted(goals))
+    while queue:
+        cell = queue.popleft()
+        for n in grid.neighbours(cell):
+            if n not in hops:
+                hops[n] = hops[cell] + 1
+                queue.append(n)
+    return {c: h * grid.step for c, h in hops.items()}
+
+
+class NavigationScore(TypedDict):
+    """Navigation metrics of one segment (see :func:`navigation_metrics`)."""
+
+    navigation_error: float
+    success: bool
+    oracle_success: bool
+    spl: float
+    goal_progress: float
+
+
+def navigation_metrics(
+    path_cells: Sequence[Cell], goal_cells: Cell | Iterable[Cell], grid: NavGrid, radius: float = 3.0
+) -> NavigationScore:
+    """R2R / CVDN navigation metrics of one segment that visited ``path_cells`` in order.
+
+    With d the geodesic distance to the goal: NE = d(end); success = NE < ``radius``; oracle success
+    = min d over the path < ``radius``; SPL = success · l / max(p, l) with l = d(start) and p the
+    travelled length (metres between consecutive cells; rotations cost nothing; 1 if l = p = 0 and
+    successful); goal progress = d(start) − d(end). Cells off the grid or unable to reach the goal
+    raise ValueError.
+    """
+    if not path_cells:
+        raise ValueError("path_cells is empty")
+    dist = geodesic_distances(grid, goal_cells)
+    path = [tuple(c) for c in path_cells]
+    for c in path:
+        if c not in grid:
+            raise ValueError(f"path cell {c} is not on the navigation grid")
+        if c not in dist:
+            raise ValueError(f"path cell {c} cannot reach the goal on the navigation grid")
+    d = [dist[c] for c in path]
+    travelled = sum(math.dist(a, b) for a, b in pairwise(path)) * grid.step
+    shortest = d[0]
+    success = d[-1] < radius
+    longest = max(travelled, shortest)
+    spl = float(success) * (shortest / longest if longest > 0 else 1.0)
+    return NavigationScore(
+        navigation_error=d[-1],
+        success=success,
+        oracle_success=min(d) < radius,
+        spl=spl,
+        goal_progress=d[0] - d[-1],
+    )
+
+
+def summarize_navigation(scores: Sequence[Mapping]) -> dict:
+    """Means of :func:`navigation_metrics` over segments (success and oracle success become rates), and ``episodes``."""
+    if not scores:
+        raise ValueError("summarize_navigation needs at least one navigation score")
+    out: dict = {"episodes": len(scores)}
+    for key in NavigationScore.__annotations__:
+        out[key] = sum(float(s[key]) for s in scores) / len(scores)
+    return out
