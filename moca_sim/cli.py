@@ -177,6 +177,20 @@ def cmd_viz(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_train(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+
+    from agents.maskgen.train import CPU, PAPER, train_maskgen
+
+    config = {"cpu": CPU, "paper": PAPER}[args.config]
+    if args.max_steps is not None:
+        config = replace(config, max_steps=args.max_steps)
+    metrics = train_maskgen(args.data, args.out, config, resume=not args.restart, progress=not args.quiet)
+    print(json.dumps(metrics, indent=1))
+    print(f"checkpoint, log.csv and metrics.json in {Path(args.out).resolve()}")
+    return 0
+
+
 def parser() -> argparse.ArgumentParser:
     """The ``moca-sim`` argument parser."""
     top = argparse.ArgumentParser(prog="moca-sim", description="moca_sim: ALFRED-style household scenes on MuJoCo.")
@@ -256,6 +270,22 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--fps", type=float, default=4, help="video frames per second (default 4)")
     p.add_argument("--out", required=True, help="output file (.mp4 for --run, .png for --compare)")
     p.set_defaults(func=cmd_viz)
+
+    p = verbs.add_parser("train", help="train a reference model on a generated dataset",
+                         description="Train a model on the train split of --data into --out: log.csv (one row per step), "
+                         "checkpoint.pt (every epoch, written atomically) and metrics.json; a run started again continues "
+                         "from the checkpoint. maskgen: the instance-mask generator (a ResNet-18 trained from scratch on the "
+                         "dataset's instance masks, which must have been generated with --instance-masks), evaluated on "
+                         "valid_seen.")
+    p.add_argument("model", choices=["maskgen"], help="what to train")
+    p.add_argument("--data", required=True, help="dataset folder written by moca-sim generate")
+    p.add_argument("--out", required=True, help="output folder (created, or resumed from if it holds a checkpoint)")
+    p.add_argument("--config", default="cpu", choices=["cpu", "paper"],
+                   help="cpu: sized for a 2-core machine (default); paper: full-size architecture and schedule")
+    p.add_argument("--max-steps", type=int, default=None, help="stop after this many optimisation steps in all")
+    p.add_argument("--restart", action="store_true", help="start afresh instead of resuming a checkpoint in --out")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_train)
 
     p = verbs.add_parser("rollout", help="run a list of actions in a scene and write frames, a video and a log",
                          description="Reset the simulator on a scene, run the comma-separated --actions (navigation "

@@ -59,3 +59,9 @@ def test_generate_help_names_every_split():
     out = run("generate", "--help").stdout
     for option in ("--train", "--valid-seen", "--valid-unseen", "--tests-seen", "--tests-unseen", "--workers", "--out"):
         assert option in out
+
+
+def test_train_explains_itself_and_refuses_a_missing_dataset(tmp_path):
+    assert "instance-masks" in run("train", "--help").stdout
+    bad = run("train", "maskgen", "--data", str(tmp_path / "none"), "--out", str(tmp_path / "o"))
+    assert bad.returncode == 2 and "does not exist" in bad.stderr
