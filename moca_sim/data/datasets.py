@@ -182,12 +182,17 @@ class TrajectoryDataset(Dataset):
             masks = [self._mask(trial, t, a, shape) for t, a in enumerate(traj.low_actions) if interact[t]]
             item["masks"] = torch.from_numpy(np.stack(masks)) if masks else torch.zeros((0, *shape), dtype=torch.bool)
         if self.frames:
-            names = {}
-            for image in traj.images:
-                names.setdefault(image["low_idx"], image["image_name"])
-            frames = [_read_frame(trial / "raw_images" / names.get(t, f"{t:09d}.jpg")) for t in range(n_steps)]
-            item["frames"] = torch.from_numpy(np.stack(frames)).permute(0, 3, 1, 2).contiguous()
+            item["frames"] = torch.from_numpy(trial_frames(trial, traj.images, n_steps)).permute(0, 3, 1, 2).contiguous()
         return item
+
+
+def trial_frames(trial: Path, images: list[dict], n_steps: int) -> np.ndarray:
+    """A trial's observations [n_steps, H, W, 3] uint8 RGB: frame t is the first ``images`` entry with
+    ``low_idx`` t, else ``raw_images/<t:09d>.jpg``."""
+    names: dict = {}
+    for image in images:
+        names.setdefault(image["low_idx"], image["image_name"])
+    return np.stack([_read_frame(Path(trial) / "raw_images" / names.get(t, f"{t:09d}.jpg")) for t in range(n_steps)])
 
 
 def collate(batch: list[dict]) -> dict:
