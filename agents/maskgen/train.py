@@ -113,7 +113,8 @@ def load_maskgen(path: str | Path) -> MaskGenerator:
     return model.eval()
 
 
-def _save_atomic(obj: dict, path: Path) -> None:
+def save_atomic(obj: dict, path: Path) -> None:
+    """``torch.save`` to a temporary name, then rename: a crash never leaves half a file at ``path``."""
     tmp = path.with_name(path.name + ".tmp")
     torch.save(obj, tmp)
     os.replace(tmp, path)
@@ -175,7 +176,7 @@ def train_maskgen(data_root: str | Path, out_dir: str | Path, config: MaskgenCon
         state = {k: ckpt[k] for k in state}
 
     def save() -> None:
-        _save_atomic({"kind": KIND, "model": model.state_dict(), "optimizer": optimizer.state_dict(), **state,
+        save_atomic({"kind": KIND, "model": model.state_dict(), "optimizer": optimizer.state_dict(), **state,
                       "n_classes": model.n_classes, "config": asdict(config)}, ckpt_path)
 
     dataset = _TargetFrames(data_root, "train")

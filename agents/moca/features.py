@@ -12,14 +12,13 @@ settings, and a resumed run with other settings is refused.
 from __future__ import annotations
 
 import json
-import os
 import zlib
 from pathlib import Path
 
 import numpy as np
 import torch
 
-from agents.maskgen.train import load_maskgen
+from agents.maskgen.train import load_maskgen, save_atomic
 from agents.moca.augment import colour_swap
 from moca_sim.data.datasets import trial_dirs, trial_frames
 from moca_sim.data.splits import TEST_SPLITS
@@ -61,8 +60,6 @@ def cache_features(root: str | Path, split: str, checkpoint: str | Path, out: st
         variants = [frames] + [colour_swap(frames, rng) for _ in range(swaps)]
         features = torch.stack([trial_features(model, v) for v in variants])
         dest.parent.mkdir(parents=True, exist_ok=True)
-        tmp = dest.with_name(f".{FEATURES}.{os.getpid()}.tmp")
-        torch.save({"features": features, "task_id": traj["task_id"]}, tmp)
-        os.replace(tmp, dest)
+        save_atomic({"features": features, "task_id": traj["task_id"]}, dest)
         done += 1
     return {"cached": done, "skipped": skipped}

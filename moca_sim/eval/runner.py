@@ -59,8 +59,15 @@ _worker: dict = {}
 def _init_worker(settings: EvalSettings) -> None:
     from moca_sim.eval.agent import load_agent
 
-    _worker.clear()
+    _close_worker()
     _worker.update(settings=settings, agent=load_agent(settings.agent, settings.seed, settings.data), sims={})
+
+
+def _close_worker() -> None:
+    """Close this process's simulators (their GL contexts) and forget its agent."""
+    for sim in _worker.get("sims", {}).values():
+        sim.close()
+    _worker.clear()
 
 
 def _simulator(frame_size: tuple[int, int]):
@@ -139,6 +146,7 @@ def evaluate(settings: EvalSettings, out: str | Path, workers: int = 1, max_epis
             if "error" in record:
                 errors += 1
                 bar.write(f"{record['trial']}: {record['error']}")
+    _close_worker()  # the simulators of a run in this process (workers=1); a pool's went with it
     seconds = time.perf_counter() - t0
     wanted = set(jobs)
     records = {_key(r): r for r in read_jsonl(log_path) if "error" not in r and _key(r) in wanted}
