@@ -8,6 +8,7 @@ import sys
 import time
 from pathlib import Path
 
+from agents.imitation.ablations import ABLATIONS
 from moca_sim.catalog.classes import ROOM_TYPES
 from moca_sim.catalog.materials import STYLE_SPLITS
 from moca_sim.data.splits import SPLITS
@@ -146,7 +147,9 @@ def cmd_catalog(args: argparse.Namespace) -> int:
 def cmd_eval(args: argparse.Namespace) -> int:
     from moca_sim.eval.runner import EvalSettings, evaluate, results_table
 
-    settings = EvalSettings(args.agent, str(Path(args.data)), args.split, args.seed, args.annotation, args.subgoals)
+    checkpoint = None if args.checkpoint is None else str(Path(args.checkpoint).resolve())
+    settings = EvalSettings(args.agent, str(Path(args.data)), args.split, args.seed, args.annotation, checkpoint,
+                            args.subgoals)
     summary = evaluate(settings, args.out, args.workers, args.max_episodes, progress=not args.quiet)
     print(results_table(summary))
     run = summary["this_run"]
@@ -180,14 +183,37 @@ def cmd_viz(args: argparse.Namespace) -> int:
 def cmd_train(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
-    from agents.maskgen.train import CPU, PAPER, train_maskgen
+    if args.model == "maskgen":
+        from agents.maskgen.train import CPU, PAPER, train_maskgen
 
-    config = {"cpu": CPU, "paper": PAPER}[args.config]
-    if args.max_steps is not None:
-        config = replace(config, max_steps=args.max_steps)
-    metrics = train_maskgen(args.data, args.out, config, resume=not args.restart, progress=not args.quiet)
+        if args.maskgen or args.ablation:
+            raise MocaSimError("--maskgen and --ablation are for moca and seq2seq, not maskgen")
+        config = {"cpu": CPU, "paper": PAPER}[args.config]
+        if args.max_steps is not None:
+            config = replace(config, max_steps=args.max_steps)
+        metrics = train_maskgen(args.data, args.out, config, resume=not args.restart, progress=not args.quiet)
+    else:
+        from agents.imitation.train import CONFIGS, train_policy, with_ablation
+
+        if args.maskgen is None:
+            raise MocaSimError(f"{args.model} trains on a mask generator's features: give --maskgen CHECKPOINT "
+                               "(moca-sim train maskgen's checkpoint.pt)")
+        if args.ablation and args.model != "moca":
+            raise MocaSimError(f"--ablation is MOCA's; {args.model} has none")
+        config = with_ablation(CONFIGS[args.config], args.ablation)
+        if args.max_steps is not None:
+            config = replace(config, max_steps=args.max_steps)
+        metrics = train_policy(args.model, args.data, args.maskgen, args.out, config, resume=not args.restart,
+                               progress=not args.quiet)
     print(json.dumps(metrics, indent=1))
     print(f"checkpoint, log.csv and metrics.json in {Path(args.out).resolve()}")
+    return 0
+
+
+def cmd_features(args: argparse.Namespace) -> int:
+    from agents.imitation.train import cache_policy_features
+
+    print(f"features in {cache_policy_features(args.data, args.maskgen, tuple(args.splits), progress=not args.quiet)}")
     return 0
 
 
@@ -246,7 +272,9 @@ def parser() -> argparse.ArgumentParser:
                          "per episode), summary.json and results.md (task and goal-condition success, path-length weighted, "
                          "per task type) into --out. With --subgoals, ALFRED's subgoal evaluation (the expert up to each "
                          "subgoal, then the agent) with navigation metrics for GotoLocation. An interrupted run resumes.")
-    p.add_argument("--agent", required=True, help="random, expert (expert replay, the ceiling) or package.module:factory")
+    p.add_argument("--agent", required=True, help="random, expert (expert replay, the ceiling), moca, moca-random-instance, "
+                   "moca-no-obstruction, seq2seq (these need --checkpoint) or package.module:factory")
+    p.add_argument("--checkpoint", help="a trained agent's checkpoint (moca-sim train moca|seq2seq --out DIR: DIR/checkpoint.pt)")
     p.add_argument("--data", required=True, help="dataset folder written by moca-sim generate")
     p.add_argument("--split", required=True, choices=SPLITS, help="split to evaluate")
     p.add_argument("--out", required=True, help="output folder (created, or resumed if it exists)")
@@ -276,16 +304,32 @@ def parser() -> argparse.ArgumentParser:
                          "checkpoint.pt (every epoch, written atomically) and metrics.json; a run started again continues "
                          "from the checkpoint. maskgen: the instance-mask generator (a ResNet-18 trained from scratch on the "
                          "dataset's instance masks, which must have been generated with --instance-masks), evaluated on "
-                         "valid_seen.")
-    p.add_argument("model", choices=["maskgen"], help="what to train")
+                         "valid_seen and valid_unseen. moca, seq2seq: the policies, by imitation of the expert on the features of --maskgen's "
+                         "frozen backbone (cached first, resumably, beside that checkpoint), with the teacher-forced "
+                         "valid_seen loss each epoch; --ablation trains one of MOCA's ablations.")
+    p.add_argument("model", choices=["maskgen", "moca", "seq2seq"], help="what to train")
     p.add_argument("--data", required=True, help="dataset folder written by moca-sim generate")
     p.add_argument("--out", required=True, help="output folder (created, or resumed from if it holds a checkpoint)")
     p.add_argument("--config", default="cpu", choices=["cpu", "paper"],
                    help="cpu: sized for a 2-core machine (default); paper: full-size architecture and schedule")
+    p.add_argument("--maskgen", help="moca, seq2seq: the mask generator's checkpoint.pt (its backbone is the visual encoder)")
+    p.add_argument("--ablation", choices=list(ABLATIONS), help="moca: train without this component (MOCA's Table 2)")
     p.add_argument("--max-steps", type=int, default=None, help="stop after this many optimisation steps in all")
     p.add_argument("--restart", action="store_true", help="start afresh instead of resuming a checkpoint in --out")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_train)
+
+    p = verbs.add_parser("features", help="cache a mask generator's backbone features of a dataset for training policies",
+                         description="Pass every frame of --splits of --data through the frozen backbone of the mask generator "
+                         "--maskgen, with two colour-swapped copies per trial, and cache them in features/ beside that "
+                         "checkpoint, where moca-sim train moca|seq2seq reads them (it runs this step itself when needed). "
+                         "An interrupted run resumes.")
+    p.add_argument("--data", required=True, help="dataset folder written by moca-sim generate")
+    p.add_argument("--maskgen", required=True, help="the mask generator's checkpoint.pt (moca-sim train maskgen)")
+    p.add_argument("--splits", nargs="+", default=["train", "valid_seen"], choices=["train", "valid_seen", "valid_unseen"],
+                   help="splits to cache (default train valid_seen; absent validation splits are skipped)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_features)
 
     p = verbs.add_parser("rollout", help="run a list of actions in a scene and write frames, a video and a log",
                          description="Reset the simulator on a scene, run the comma-separated --actions (navigation "

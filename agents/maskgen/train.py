@@ -20,19 +20,17 @@ resumed from its checkpoint continues exactly where it stopped, mid-epoch includ
 
 from __future__ import annotations
 
-import csv
 import json
 import math
-import os
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-import numpy as np
 import torch
 import torch.nn.functional as F
 from torch.utils.data import DataLoader, Dataset
 
+from agents import runs
 from agents.maskgen.metrics import evaluate_masks
 from agents.maskgen.model import MaskGenerator
 from agents.maskgen.targets import make_targets
@@ -41,9 +39,8 @@ from moca_sim.errors import InvalidValueError
 
 #: The ``kind`` tag of a mask-generator checkpoint.
 KIND = "maskgen"
-CHECKPOINT = "checkpoint.pt"
 LOG_COLUMNS = ("step", "epoch", "loss", "class_loss", "boundary_loss", "seconds")
-#: Random streams of :func:`_generator`: the epoch's shuffle and the step's flips.
+#: Random streams of :func:`agents.runs.seeded_generator`: the epoch's shuffle and the step's flips.
 _SHUFFLE, _FLIP = 0, 1
 
 
@@ -54,8 +51,8 @@ class MaskgenConfig:
     ``image_size`` and ``width`` are the model's (:class:`MaskGenerator` ``input_size`` and ``width``);
     ``max_steps`` (None: no cap) caps the optimiser steps, counted over resumed runs too; ``num_workers``
     are the DataLoader's; ``boundary_weight`` and ``boundary_pos_weight`` weigh the boundary loss and its
-    positive pixels; ``eval_split`` (None: no evaluation) and ``eval_max_frames`` choose the final
-    evaluation's frames.
+    positive pixels; ``eval_splits`` (those the dataset has are evaluated, each under its name in
+    ``metrics.json``) and ``eval_max_frames`` (per split) choose the final evaluation's frames.
     """
 
     image_size: int = 224
@@ -69,7 +66,7 @@ class MaskgenConfig:
     boundary_weight: float = 1.0
     boundary_pos_weight: float = 5.0
     flip: bool = True
-    eval_split: str | None = "valid_seen"
+    eval_splits: tuple[str, ...] = ("valid_seen", "valid_unseen")
     eval_max_frames: int | None = 500
 
 
@@ -77,8 +74,8 @@ class MaskgenConfig:
 #: pretrained and its training settings are not in our reference, so batch, learning rate (higher than
 #: MOCA's policy's 1e-4, since this trains from scratch) and epochs are our choice; meant for a GPU.
 PAPER = MaskgenConfig()
-#: A model that trains on a few CPU cores in hours: half-width ResNet-18 at 128×128.
-CPU = MaskgenConfig(image_size=128, width=0.5, batch_size=8, epochs=5, eval_max_frames=100)
+#: Half-width ResNet-18 at 128×128, one epoch: about 20 minutes on 2 cores for 240 trials' frames.
+CPU = MaskgenConfig(image_size=128, width=0.5, batch_size=8, epochs=1, eval_max_frames=200)
 
 
 class _TargetFrames(Dataset):
@@ -98,11 +95,7 @@ class _TargetFrames(Dataset):
 
 def read_checkpoint(path: str | Path) -> dict:
     """A mask-generator checkpoint (on the CPU); a file of another kind is an error naming both kinds."""
-    ckpt = torch.load(path, map_location="cpu", weights_only=True)
-    found = ckpt.get("kind") if isinstance(ckpt, dict) else None
-    if found != KIND:
-        raise InvalidValueError(f"{path} is a checkpoint of kind {found!r}; expected kind {KIND!r}")
-    return ckpt
+    return runs.read_checkpoint(path, KIND)
 
 
 def load_maskgen(path: str | Path) -> MaskGenerator:
@@ -111,34 +104,6 @@ def load_maskgen(path: str | Path) -> MaskGenerator:
     model = MaskGenerator(ckpt["n_classes"], ckpt["config"]["width"], ckpt["config"]["image_size"])
     model.load_state_dict(ckpt["model"])
     return model.eval()
-
-
-def save_atomic(obj: dict, path: Path) -> None:
-    """``torch.save`` to a temporary name, then rename: a crash never leaves half a file at ``path``."""
-    tmp = path.with_name(path.name + ".tmp")
-    torch.save(obj, tmp)
-    os.replace(tmp, path)
-
-
-def _open_log(path: Path, keep_until_step: int | None):
-    """``log.csv`` opened for writing, rewritten with its rows up to ``keep_until_step`` (None: none).
-
-    Rows past the checkpoint a run resumes from are dropped, since those steps are done again.
-    """
-    rows = []
-    if keep_until_step is not None and path.exists():
-        with path.open(newline="") as f:
-            rows = [r for r in csv.DictReader(f) if int(r["step"]) <= keep_until_step]
-    f = path.open("w", newline="")
-    writer = csv.DictWriter(f, LOG_COLUMNS)
-    writer.writeheader()
-    writer.writerows(rows)
-    return f, writer
-
-
-def _generator(seed: int, stream: int, n: int) -> torch.Generator:
-    """A torch generator that is a pure function of (seed, stream, n)."""
-    return torch.Generator().manual_seed(int(np.random.SeedSequence([seed, stream, n]).generate_state(1)[0]))
 
 
 def _flip(frames: torch.Tensor, semantic: torch.Tensor, boundary: torch.Tensor, generator: torch.Generator):
@@ -163,7 +128,7 @@ def train_maskgen(data_root: str | Path, out_dir: str | Path, config: MaskgenCon
     model = MaskGenerator(width=config.width, input_size=config.image_size)
     optimizer = torch.optim.Adam(model.parameters(), lr=config.lr)
     state = {"epoch": 0, "batch": 0, "step": 0, "seconds": 0.0, "loss": None}
-    ckpt_path = out / CHECKPOINT
+    ckpt_path = out / runs.CHECKPOINT
     resuming = resume and ckpt_path.exists()
     if resuming:
         ckpt = read_checkpoint(ckpt_path)
@@ -176,7 +141,7 @@ def train_maskgen(data_root: str | Path, out_dir: str | Path, config: MaskgenCon
         state = {k: ckpt[k] for k in state}
 
     def save() -> None:
-        save_atomic({"kind": KIND, "model": model.state_dict(), "optimizer": optimizer.state_dict(), **state,
+        runs.save_atomic({"kind": KIND, "model": model.state_dict(), "optimizer": optimizer.state_dict(), **state,
                       "n_classes": model.n_classes, "config": asdict(config)}, ckpt_path)
 
     dataset = _TargetFrames(data_root, "train")
@@ -184,15 +149,15 @@ def train_maskgen(data_root: str | Path, out_dir: str | Path, config: MaskgenCon
     total = config.epochs * per_epoch if config.max_steps is None else min(config.max_steps, config.epochs * per_epoch)
     pos_weight = torch.tensor(config.boundary_pos_weight)
     model.train()
-    log_file, log = _open_log(out / "log.csv", state["step"] if resuming else None)
+    log_file, log = runs.open_csv_log(out / runs.LOG, LOG_COLUMNS, state["step"] if resuming else None)
     with log_file, tqdm(total=total, initial=min(state["step"], total), disable=not progress, desc="maskgen", unit="step") as bar:
         while state["epoch"] < config.epochs and state["step"] < total:
-            order = torch.randperm(len(dataset), generator=_generator(config.seed, _SHUFFLE, state["epoch"]))
+            order = torch.randperm(len(dataset), generator=runs.seeded_generator(config.seed, _SHUFFLE, state["epoch"]))
             todo = order[state["batch"] * config.batch_size:].tolist()
             t0 = time.perf_counter()
             for frames, semantic, boundary in DataLoader(dataset, config.batch_size, sampler=todo, num_workers=config.num_workers):
                 if config.flip:
-                    generator = _generator(config.seed, _FLIP, state["step"])
+                    generator = runs.seeded_generator(config.seed, _FLIP, state["step"])
                     frames, semantic, boundary = _flip(frames, semantic, boundary, generator)
                 class_logits, boundary_logits = model(frames)
                 class_loss = F.cross_entropy(class_logits, semantic)
@@ -219,7 +184,8 @@ def train_maskgen(data_root: str | Path, out_dir: str | Path, config: MaskgenCon
                 state["batch"] = 0
             save()
     metrics = {"step": state["step"], "epoch": state["epoch"], "loss": state["loss"]}
-    if config.eval_split is not None:
-        metrics |= evaluate_masks(model, data_root, config.eval_split, config.eval_max_frames)
-    (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+    for split in config.eval_splits:
+        if (Path(data_root) / split).is_dir():
+            metrics[split] = evaluate_masks(model, data_root, split, config.eval_max_frames)
+    (out / runs.METRICS).write_text(json.dumps(metrics, indent=2) + "\n")
     return metrics

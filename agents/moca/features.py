@@ -18,8 +18,9 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from agents.maskgen.train import load_maskgen, save_atomic
+from agents.maskgen.train import load_maskgen
 from agents.moca.augment import colour_swap
+from agents.runs import save_atomic
 from moca_sim.data.datasets import trial_dirs, trial_frames
 from moca_sim.data.splits import TEST_SPLITS
 from moca_sim.errors import InvalidValueError

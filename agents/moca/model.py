@@ -180,15 +180,30 @@ def imitation_loss(outputs: dict, batch: dict, weights: LossWeights = WEIGHTS) -
     return terms
 
 
-def unroll(model: nn.Module, batch: dict) -> dict[str, torch.Tensor]:
+def unroll(model: nn.Module, batch: dict, mask_steps: torch.Tensor | None = None) -> dict[str, torch.Tensor]:
     """Teacher-forced outputs over a batch's T steps: ``model.start``, then ``model.step`` on each
-    step's features and ``prev_actions``; every output stacked along time (dim 1)."""
+    step's features and ``prev_actions``; every output stacked along time (dim 1).
+
+    A mask decoder runs once, batched, after the unrolling: at every step, or only where
+    ``mask_steps`` (B, T) bool is True (``mask_logits`` is 0 elsewhere), which is all a loss reads
+    and a fraction of the cost.
+    """
     state = model.start(batch["goal"], batch["instructions"])
     steps = []
     for t in range(batch["features"].shape[1]):
-        out, state = model.step(state, batch["features"][:, t], batch["prev_actions"][:, t])
+        out, state = model.step(state, batch["features"][:, t], batch["prev_actions"][:, t], decode_mask=False)
         steps.append(out)
-    return {key: torch.stack([out[key] for out in steps], dim=1) for key in steps[0]}
+    outputs = {key: torch.stack([out[key] for out in steps], dim=1) for key in steps[0]}
+    if "mask_input" in outputs:
+        inputs = outputs.pop("mask_input")
+        if mask_steps is None:
+            outputs["mask_logits"] = model.mask_head(inputs.flatten(0, 1)).unflatten(0, inputs.shape[:2])
+        else:
+            picked = model.mask_head(inputs[mask_steps])
+            logits = picked.new_zeros((*inputs.shape[:2], *picked.shape[1:]))
+            logits[mask_steps] = picked
+            outputs["mask_logits"] = logits
+    return outputs
 
 
 @dataclass(frozen=True)
@@ -292,9 +307,11 @@ class Moca(nn.Module):
         language = [encoder(self.words(tokens), tokens != 0) for encoder, tokens in zip(self.encoders, texts)]
         return MocaState(language, [(enc.summary, torch.zeros_like(enc.summary)) for enc in language])
 
-    def step(self, state: MocaState, features: torch.Tensor, prev_action: torch.Tensor) -> tuple[dict, MocaState]:
+    def step(self, state: MocaState, features: torch.Tensor, prev_action: torch.Tensor,
+             decode_mask: bool = True) -> tuple[dict, MocaState]:
         """One step's outputs (each (B, ...)) from ``features`` (B, C, 7, 7) and ``prev_action`` (B,)
-        (:data:`START_ACTION` at the first step), and the next state."""
+        (:data:`START_ACTION` at the first step), and the next state. With a mask decoder and
+        ``decode_mask=False`` the output has the decoder's input ``mask_input`` instead of ``mask_logits``."""
         visual, action = self.dropout(features), self.actions(prev_action)
         conts, lstm = zip(*(stream(language, visual, action, s)
                             for stream, language, s in zip(self.streams, state.language, state.lstm)))
@@ -307,12 +324,12 @@ class Moca(nn.Module):
         if self.config.object_centric:
             out["class_logits"] = self.class_head(perception[:, : 2 * self.config.hidden])
         else:
-            out["mask_logits"] = self.mask_head(perception)
+            out["mask_logits" if decode_mask else "mask_input"] = self.mask_head(perception) if decode_mask else perception
         return out, MocaState(state.language, list(lstm))
 
-    def forward(self, batch: dict) -> dict[str, torch.Tensor]:
-        """Teacher-forced outputs over the batch (module docstring): each (B, T, ...)."""
-        return unroll(self, batch)
+    def forward(self, batch: dict, mask_steps: torch.Tensor | None = None) -> dict[str, torch.Tensor]:
+        """Teacher-forced outputs over the batch (module docstring): each (B, T, ...); masks as :func:`unroll`."""
+        return unroll(self, batch, mask_steps)
 
     def loss(self, outputs: dict, batch: dict, weights: LossWeights = WEIGHTS) -> dict[str, torch.Tensor]:
         """Eq. 1 (:func:`imitation_loss`): its terms and their weighted ``total``."""

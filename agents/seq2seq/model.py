@@ -111,9 +111,11 @@ class Seq2Seq(nn.Module):
         language = self.encoder(self.words(tokens), tokens != 0)
         return Seq2SeqState(language, (language.summary, torch.zeros_like(language.summary)))
 
-    def step(self, state: Seq2SeqState, features: torch.Tensor, prev_action: torch.Tensor) -> tuple[dict, Seq2SeqState]:
+    def step(self, state: Seq2SeqState, features: torch.Tensor, prev_action: torch.Tensor,
+             decode_mask: bool = True) -> tuple[dict, Seq2SeqState]:
         """One step's outputs (each (B, ...)) from ``features`` (B, C, 7, 7) and ``prev_action`` (B,)
-        (:data:`~agents.moca.model.START_ACTION` at the first step), and the next state."""
+        (:data:`~agents.moca.model.START_ACTION` at the first step), and the next state; with
+        ``decode_mask=False``, the mask decoder's input ``mask_input`` instead of ``mask_logits``."""
         language = state.language
         lang = self.attention(language.outputs, state.lstm[0], language.mask)
         inp = torch.cat([self.visual(self.dropout(features)), lang, self.actions(prev_action)], dim=1)
@@ -121,15 +123,15 @@ class Seq2Seq(nn.Module):
         cont = torch.cat([h, inp], dim=1)
         out = {
             "action_logits": self.action_head(cont),
-            "mask_logits": self.mask_head(cont),
             "subgoal": torch.sigmoid(self.subgoal_head(cont)).squeeze(1),
             "progress": torch.sigmoid(self.progress_head(cont)).squeeze(1),
         }
+        out["mask_logits" if decode_mask else "mask_input"] = self.mask_head(cont) if decode_mask else cont
         return out, Seq2SeqState(language, (h, c))
 
-    def forward(self, batch: dict) -> dict[str, torch.Tensor]:
-        """Teacher-forced outputs over the batch: each (B, T, ...)."""
-        return unroll(self, batch)
+    def forward(self, batch: dict, mask_steps: torch.Tensor | None = None) -> dict[str, torch.Tensor]:
+        """Teacher-forced outputs over the batch: each (B, T, ...); masks as :func:`~agents.moca.model.unroll`."""
+        return unroll(self, batch, mask_steps)
 
     def loss(self, outputs: dict, batch: dict, weights: LossWeights = WEIGHTS) -> dict[str, torch.Tensor]:
         """Action cross entropy + mask loss + λ_s, λ_p × progress terms (:func:`~agents.moca.model.imitation_loss`)."""

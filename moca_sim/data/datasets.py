@@ -38,6 +38,8 @@ _ACTION_INDEX = {a: k for k, a in enumerate(ACTION_VOCAB)}
 _CLASS_INDEX = {c: k for k, c in enumerate(CLASS_VOCAB)}
 #: Fields :func:`collate` keeps as lists (their sizes differ along more than the first axis, or are not tensors).
 _LIST_FIELDS = ("masks", "instructions")
+#: ALFRED's ``max_subgoals``: the subgoal monitor's target is the subgoal index over this.
+MAX_SUBGOALS = 25
 
 
 def class_index(object_id: str) -> int:
@@ -83,17 +85,6 @@ def _read_frame(path: Path) -> np.ndarray:
     return cv2.cvtColor(image, cv2.COLOR_BGR2RGB)
 
 
-def _progress(high_idx: list[int]) -> list[float]:
-    """(i + 1) / n for step i of a subgoal of n steps, per run of equal subgoal indices."""
-    out, start = [], 0
-    for t in range(1, len(high_idx) + 1):
-        if t == len(high_idx) or high_idx[t] != high_idx[start]:
-            n = t - start
-            out += [(i + 1) / n for i in range(n)]
-            start = t
-    return out
-
-
 class TrajectoryDataset(Dataset):
     """Expert demonstrations of a split: one item per (trial, annotation), T low actions plus ``<<stop>>``.
 
@@ -110,7 +101,8 @@ class TrajectoryDataset(Dataset):
     - ``goal`` long [L], the task description's words then ``<<goal>>``;
     - ``instructions``, one long tensor per step description, each ending with ``<<seg>>``, the last
       with ``<<seg>>`` then ``<<stop>>``;
-    - ``subgoal_progress`` float [T+1], (i + 1) / n at step i of a subgoal of n steps, and
+    - ``subgoal_progress`` float [T+1], ``action_high`` / :data:`MAX_SUBGOALS` (ALFRED's
+      ``subgoals_completed``: the subgoals done before the step, over 25), and
       ``overall_progress`` float [T+1], (t + 1) / (T + 1) (the targets of MOCA's progress monitors);
     - ``task_id``, ``task_type`` and ``path`` (the trial folder) as strings.
 
@@ -161,18 +153,16 @@ class TrajectoryDataset(Dataset):
         interact = [a.action in INTERACTION for a in traj.low_actions] + [False]
         targets = [s["api_action"].get("receptacleObjectId", s["api_action"].get("objectId")) for s in steps]
         ann = traj.annotations[k]
-        descs = [tokenize(d) + [SEG] for d in ann["high_descs"]]
-        if descs:
-            descs[-1].append(STOP)
+        goal, descs = language_tokens(ann["task_desc"], ann["high_descs"])
         item = {
             "actions": torch.tensor([_ACTION_INDEX[ALFRED_NAMES.get(a.action, a.action)] for a in traj.low_actions]
                                     + [_ACTION_INDEX[STOP]], dtype=torch.long),
             "action_high": torch.tensor(high, dtype=torch.long),
             "interact": torch.tensor(interact, dtype=torch.bool),
             "classes": torch.tensor([class_index(t) if hit else 0 for t, hit in zip(targets, interact)] + [0], dtype=torch.long),
-            "goal": self._words(tokenize(ann["task_desc"]) + [GOAL]),
+            "goal": self._words(goal),
             "instructions": [self._words(d) for d in descs],
-            "subgoal_progress": torch.tensor(_progress(high), dtype=torch.float32),
+            "subgoal_progress": torch.tensor(high, dtype=torch.float32) / MAX_SUBGOALS,
             "overall_progress": torch.arange(1, n_steps + 1, dtype=torch.float32) / n_steps,
             "task_id": traj.task_id,
             "task_type": traj.task_type,
@@ -184,6 +174,15 @@ class TrajectoryDataset(Dataset):
         if self.frames:
             item["frames"] = torch.from_numpy(trial_frames(trial, traj.images, n_steps)).permute(0, 3, 1, 2).contiguous()
         return item
+
+
+def language_tokens(task_desc: str, high_descs: list[str]) -> tuple[list[str], list[list[str]]]:
+    """An annotation's tokens as ALFRED feeds them: the goal's words then ``<<goal>>``, and each step
+    description's words then ``<<seg>>``, the last with ``<<stop>>`` after it."""
+    descs = [tokenize(d) + [SEG] for d in high_descs]
+    if descs:
+        descs[-1].append(STOP)
+    return tokenize(task_desc) + [GOAL], descs
 
 
 def trial_frames(trial: Path, images: list[dict], n_steps: int) -> np.ndarray:

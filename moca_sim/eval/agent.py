@@ -6,13 +6,16 @@ RGB frame and whether its last action succeeded (:class:`Observation`). It answe
 action name and, for an interaction, a boolean mask over the frame (:class:`AgentAction`); the
 simulator picks the object under the mask by ALFRED's rule. ``Stop`` ends the episode.
 
-Agents are named on the command line as ``random``, ``expert`` (the built-in baselines) or
-``package.module:factory`` for any other; a factory is called as ``factory(seed=..., data=...)``.
+Agents are named on the command line as ``random``, ``expert`` (the built-in baselines), ``moca``,
+``moca-random-instance``, ``moca-no-obstruction``, ``seq2seq`` (trained policies, which need a
+``--checkpoint``) or ``package.module:factory`` for any other; a factory is called as
+``factory(seed=..., data=...)``, plus ``checkpoint=...`` when one is given.
 """
 
 from __future__ import annotations
 
 import importlib
+import inspect
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Protocol, runtime_checkable
@@ -54,10 +57,15 @@ class Observation:
 
 @dataclass(frozen=True)
 class AgentAction:
-    """An action name (ALFRED's or an alias) and, for an interaction, a boolean mask over the frame."""
+    """An action name (ALFRED's or an alias) and, for an interaction, a boolean mask over the frame.
+
+    ``note`` is the agent's own word on the step (e.g. the class it predicted); episode records
+    keep it and ``moca-sim viz`` draws it.
+    """
 
     action: str
     mask: np.ndarray | None = None
+    note: str = ""
 
 
 @runtime_checkable
@@ -70,11 +78,22 @@ class Agent(Protocol):
     def act(self, observation: Observation) -> AgentAction: ...
 
 
-BUILT_IN = {"random": "agents.random_agent:RandomAgent", "expert": "agents.expert_replay:ExpertReplayAgent"}
+BUILT_IN = {
+    "random": "agents.random_agent:RandomAgent",
+    "expert": "agents.expert_replay:ExpertReplayAgent",
+    "moca": "agents.imitation.agent:moca",
+    "moca-random-instance": "agents.imitation.agent:moca_random_instance",
+    "moca-no-obstruction": "agents.imitation.agent:moca_no_obstruction",
+    "seq2seq": "agents.imitation.agent:seq2seq",
+}
 
 
-def load_agent(name: str, seed: int = 0, data: str | Path | None = None) -> Agent:
-    """The agent called ``name``: ``random``, ``expert`` or ``package.module:factory``."""
+def load_agent(name: str, seed: int = 0, data: str | Path | None = None, checkpoint: str | Path | None = None) -> Agent:
+    """The agent called ``name``: one of :data:`BUILT_IN` or ``package.module:factory``.
+
+    A ``checkpoint`` (trained agents need one) is passed to the factory as ``checkpoint=``; an agent
+    whose factory takes none is refused one.
+    """
     target = BUILT_IN.get(name, name)
     module_name, sep, attr = target.partition(":")
     if not sep or not module_name or not attr:
@@ -83,7 +102,12 @@ def load_agent(name: str, seed: int = 0, data: str | Path | None = None) -> Agen
         factory = getattr(importlib.import_module(module_name), attr)
     except (ImportError, AttributeError) as e:
         raise InvalidValueError(f"agent {name!r}: cannot load {target} ({e})") from e
-    agent = factory(seed=seed, data=None if data is None else Path(data))
+    kwargs = {"seed": seed, "data": None if data is None else Path(data)}
+    if checkpoint is not None:
+        if "checkpoint" not in inspect.signature(factory).parameters:
+            raise InvalidValueError(f"agent {name!r} takes no checkpoint; drop --checkpoint")
+        kwargs["checkpoint"] = Path(checkpoint)
+    agent = factory(**kwargs)
     if not isinstance(agent, Agent):
         raise InvalidValueError(f"agent {name!r}: {target} made a {type(agent).__name__}, which has no reset() and act()")
     return agent

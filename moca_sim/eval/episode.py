@@ -184,8 +184,16 @@ class _Stepper:
         return record
 
     def _apply(self, reply) -> dict | None:
+        """The record of the agent's reply once taken (None for Stop), with its note if it gave one."""
+        name, mask, note = (reply.action, reply.mask, reply.note) if isinstance(reply, AgentAction) else (reply, None, "")
+        record = self._outcome(name, mask)
+        if record is not None and note:
+            record["note"] = str(note)
+        return record
+
+    def _outcome(self, name, mask) -> dict | None:
+        """Take action ``name`` with ``mask``: its record (an invalid one is a failed step), None for Stop."""
         sim = self.sim
-        name, mask = (reply.action, reply.mask) if isinstance(reply, AgentAction) else (reply, None)
         try:
             action = canonical_action(str(name))
             if action == STOP:

@@ -48,6 +48,7 @@ class EvalSettings:
     split: str
     seed: int = 0
     annotation: int = 0
+    checkpoint: str | None = None
     subgoals: bool = False
     max_steps: int = 1000
     max_fails: int = 10
@@ -60,7 +61,8 @@ def _init_worker(settings: EvalSettings) -> None:
     from moca_sim.eval.agent import load_agent
 
     _close_worker()
-    _worker.update(settings=settings, agent=load_agent(settings.agent, settings.seed, settings.data), sims={})
+    _worker.update(settings=settings, agent=load_agent(settings.agent, settings.seed, settings.data, settings.checkpoint),
+                   sims={})
 
 
 def _close_worker() -> None:
@@ -128,7 +130,7 @@ def evaluate(settings: EvalSettings, out: str | Path, workers: int = 1, max_epis
     trials = [str(p.relative_to(data)) for p in trial_dirs(data, settings.split)][:max_episodes]
     if not trials:
         raise InvalidValueError(f"split {settings.split} of {data} has no trials")
-    load_agent(settings.agent, settings.seed, settings.data)  # a bad agent name fails here, before any work
+    load_agent(settings.agent, settings.seed, settings.data, settings.checkpoint)  # a bad agent fails here, before any work
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     keep_settings(out / "eval.json", asdict(settings), "evaluated with")
@@ -161,7 +163,7 @@ def evaluate(settings: EvalSettings, out: str | Path, workers: int = 1, max_epis
 
 def summarize_records(settings: EvalSettings, records: list[dict]) -> dict:
     """The summary of a run's records (episodes, or subgoals in subgoal mode)."""
-    head = {"agent": settings.agent, "split": settings.split, "data": settings.data, "mode": "subgoals" if settings.subgoals else "tasks"}
+    head = {"agent": settings.agent, "checkpoint": settings.checkpoint, "split": settings.split, "data": settings.data, "mode": "subgoals" if settings.subgoals else "tasks"}
     if not records:
         return {**head, "episodes": 0}
     if settings.subgoals:

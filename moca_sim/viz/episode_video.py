@@ -8,8 +8,8 @@ another dataset or moca_sim version (:class:`~moca_sim.errors.MocaSimError`).
 
 The video has one frame for the start, one per action and one for the outcome. An action's frame
 shows the view the action was taken from, with its interaction mask overlaid (green if the
-action succeeded, red if not), the goal, the instruction being worked on, the action and its
-outcome; beside it the room from above, with the path walked so far and the agent's heading.
+action succeeded, red if not), the goal, the instruction being worked on, the action (with the
+agent's note on it, such as the object class a trained MOCA predicted) and its outcome; beside it the room from above, with the path walked so far and the agent's heading.
 """
 
 from __future__ import annotations
@@ -131,7 +131,8 @@ def _instruction(ann: dict, subgoal: int) -> str:
 
 def _action_line(k: int, n: int, action: dict) -> str:
     outcome = "ok" if action["success"] else f"failed: {action['error']}"
-    return f"step {k + 1}/{n}: {action['action']} - {outcome}"
+    note = f" [{action['note']}]" if action.get("note") else ""
+    return f"step {k + 1}/{n}: {action['action']}{note} - {outcome}"
 
 
 def _overlay(rgb: np.ndarray, mask: np.ndarray | None, ok: bool) -> np.ndarray:

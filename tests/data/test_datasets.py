@@ -107,7 +107,7 @@ def test_items_have_the_documented_shapes_and_values(dataset: Path):
     assert [CLASS_VOCAB[c] for c in item["classes"]] == ["<<none>>"] * 2 + ["Apple", "<<none>>", "CounterTop", "<<none>>"]
     assert item["masks"].dtype == torch.bool and item["masks"].shape == (2, H, W)
     assert np.array_equal(item["masks"][0].numpy(), _mask(0)) and np.array_equal(item["masks"][1].numpy(), _mask(1))
-    assert item["subgoal_progress"].tolist() == [0.5, 1.0, 1.0, 1.0, 0.5, 1.0]
+    assert torch.allclose(item["subgoal_progress"], torch.tensor([0, 0, 1, 2, 3, 3]) / 25)
     assert torch.allclose(item["overall_progress"], torch.arange(1, 7) / 6)
     assert vocab.decode(item["goal"].tolist()) == ["put", "the", "apple", "on", "the", "counter", "0", ".", "<<goal>>"]
     assert len(item["instructions"]) == 4
@@ -189,7 +189,7 @@ def test_the_real_alfred_example_as_a_trial(tmp_path: Path):
     assert item["masks"].shape == (int(item["interact"].sum()), 300, 300) and item["masks"].flatten(1).any(1).all()
     interactions = [CLASS_VOCAB[c] for c, hit in zip(item["classes"], item["interact"]) if hit]
     assert interactions == ["Book", "Sofa"]  # PutObject targets its receptacle
-    assert item["subgoal_progress"][-1] == 1.0 and item["overall_progress"][-1] == 1.0
+    assert torch.allclose(item["subgoal_progress"], item["action_high"] / 25) and item["overall_progress"][-1] == 1.0
     assert len(item["instructions"]) == len(raw["turk_annotations"]["anns"][0]["high_descs"])
     assert "<<unk>>" not in vocab.decode(item["goal"].tolist())
     assert isinstance(vocab, Vocab)

@@ -114,11 +114,11 @@ def _log(out):
 
 
 def test_train_checkpoints_resumes_exactly_and_evaluates(dataset, tmp_path):
-    straight = train_maskgen(dataset, tmp_path / "straight", replace(TINY, max_steps=3, eval_split=None), progress=False)
+    straight = train_maskgen(dataset, tmp_path / "straight", replace(TINY, max_steps=3, eval_splits=()), progress=False)
     assert straight["step"] == 3 and math.isfinite(straight["loss"])
 
     out = tmp_path / "resumed"
-    first = train_maskgen(dataset, out, replace(TINY, max_steps=2, eval_split=None), progress=False)
+    first = train_maskgen(dataset, out, replace(TINY, max_steps=2, eval_splits=()), progress=False)
     assert first["step"] == 2
     ckpt = read_checkpoint(out / "checkpoint.pt")
     assert (ckpt["kind"], ckpt["step"], ckpt["config"]["width"]) == ("maskgen", 2, 0.25)
@@ -131,8 +131,9 @@ def test_train_checkpoints_resumes_exactly_and_evaluates(dataset, tmp_path):
     assert not list(out.glob("*.tmp"))
 
     for key in ("semantic_miou", "instance_mean_best_iou", "instance_recall50", "instance_precision50"):
-        assert 0 <= metrics[key] <= 1
-    assert all(0 <= v <= 1 for v in metrics["class_iou"].values()) and metrics["n_frames"] == 4
+        assert 0 <= metrics["valid_seen"][key] <= 1
+    assert all(0 <= v <= 1 for v in metrics["valid_seen"]["class_iou"].values()) and metrics["valid_seen"]["n_frames"] == 4
+    assert "valid_unseen" not in metrics  # the dataset has no such split
 
     model = load_maskgen(out / "checkpoint.pt")
     frames = FrameDataset(dataset, "valid_seen")[0]["frame"][None]

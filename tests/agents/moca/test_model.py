@@ -138,4 +138,5 @@ def test_gradients_reach_the_encoders(name):
     model.loss(model(batch), batch)["total"].backward()
     assert model.words.weight.grad.abs().sum() > 0
     for encoder in model.encoders:
-        assert all(p.grad is not None and p.grad.abs().sum() > 0 for p in encoder.parameters())
+        # the summary scorer's bias shifts every score alike, which the softmax ignores: its gradient is 0 by rights
+        assert all(p.grad is not None and p.grad.abs().sum() > 0 for n, p in encoder.named_parameters() if n != "scorer.bias")

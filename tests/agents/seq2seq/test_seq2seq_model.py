@@ -112,4 +112,5 @@ def test_gradients_reach_the_encoder():
     batch = make_batch()
     model.loss(model(batch), batch)["total"].backward()
     assert model.words.weight.grad.abs().sum() > 0
-    assert all(p.grad is not None and p.grad.abs().sum() > 0 for p in model.encoder.parameters())
+    # the summary scorer's bias shifts every score alike, which the softmax ignores: its gradient is 0 by rights
+    assert all(p.grad is not None and p.grad.abs().sum() > 0 for n, p in model.encoder.named_parameters() if n != "scorer.bias")

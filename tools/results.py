@@ -1,0 +1,251 @@
+"""Produce docs/results.md: MOCA, its ablations and the Seq2Seq baseline, trained and evaluated in moca_sim.
+
+Every step is a ``moca-sim`` command, and the table lists each one; each resumes where it stopped,
+so running this again after an interruption continues (finished steps are skipped):
+
+1. ``generate`` the dataset (train, valid_seen, valid_unseen; instance masks for the mask generator);
+2. ``train maskgen`` (ResNet-18 from scratch) and ``features`` (its frozen backbone on every frame);
+3. ``train seq2seq``, ``train moca`` and MOCA's four training ablations;
+4. ``eval`` each row's agent on valid_seen and valid_unseen (the two inference ablations reuse
+   MOCA's checkpoint), and the random and expert-replay baselines as floor and ceiling;
+5. write the markdown table from the runs' ``summary.json`` and ``metrics.json``.
+
+Up to ``--jobs`` commands run at once, each on one thread (on 2 cores, two one-thread jobs beat one
+two-thread job: the models are small and their per-step overhead does not parallelise).
+
+    python tools/results.py                 # everything, into out/results, then docs/results.md
+    python tools/results.py --dry-run       # the commands, without running them
+"""
+
+from __future__ import annotations
+
+import moca_sim  # noqa: F401  (sets up rendering before anything imports MuJoCo)
+
+import argparse
+import json
+import os
+import shlex
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+SPLITS = ("valid_seen", "valid_unseen")
+
+
+@dataclass(frozen=True)
+class Row:
+    """One line of the table: its label, the agent evaluated, and the training run it uses."""
+
+    label: str
+    agent: str
+    run: str | None  # the policy run folder (None: nothing trained)
+    train: tuple[str, ...] = ()  # moca-sim train arguments after the model name's position
+
+
+ROWS = (
+    Row("Random (floor)", "random", None),
+    Row("Seq2Seq (Shridhar et al.)", "seq2seq", "seq2seq", ("seq2seq",)),
+    Row("MOCA", "moca", "moca", ("moca",)),
+    Row("MOCA w/o dynamic filters", "moca", "moca_no_dynamic_filters", ("moca", "--ablation", "no-dynamic-filters")),
+    Row("MOCA w/o policy/perception decoupling", "moca", "moca_no_decoupling", ("moca", "--ablation", "no-decoupling")),
+    Row("MOCA w/o object-centric masks (upsampling)", "moca", "moca_no_object_centric", ("moca", "--ablation", "no-object-centric")),
+    Row("MOCA w/o instance association (random instance)", "moca-random-instance", "moca", ()),
+    Row("MOCA w/o obstruction detection", "moca-no-obstruction", "moca", ()),
+    Row("MOCA w/o colour swap", "moca", "moca_no_colour_swap", ("moca", "--ablation", "no-colour-swap")),
+    Row("Expert replay (ceiling)", "expert", None),
+)
+
+
+@dataclass
+class Job:
+    """A command, the jobs it waits for, and the file whose existence means it is done."""
+
+    name: str
+    argv: list[str]
+    done: Path
+    after: tuple[str, ...] = ()
+    threads: int = 1
+    episodes: int | None = None  # an evaluation is done once its summary has this many episodes
+    process: subprocess.Popen | None = field(default=None, repr=False)
+    started: float = 0.0
+
+    def finished(self) -> bool:
+        if not self.done.exists():
+            return False
+        return self.episodes is None or json.loads(self.done.read_text())["episodes"] >= self.episodes
+
+
+def _cli(*args: str) -> list[str]:
+    return [str(Path(sys.executable).with_name("moca-sim")), *args]
+
+
+def plan(args: argparse.Namespace) -> list[Job]:
+    """Every job of the table, in an order that respects their dependencies."""
+    out, data = Path(args.out), Path(args.out) / "data"
+    maskgen = out / "maskgen" / "checkpoint.pt"
+    jobs = [
+        Job("generate", _cli("generate", "--out", str(data), "--train", str(args.train), "--valid-seen", str(args.valid),
+                             "--valid-unseen", str(args.valid), "--size", str(args.size), "--instance-masks",
+                             "--workers", str(args.jobs), "--quiet"), out / "logs" / "generate.done", threads=args.jobs),
+        Job("maskgen", _cli("train", "maskgen", "--data", str(data), "--out", str(maskgen.parent), "--config", "cpu", "--quiet"),
+            maskgen.parent / "metrics.json", ("generate",), threads=args.jobs),
+        Job("features", _cli("features", "--data", str(data), "--maskgen", str(maskgen), "--quiet"),
+            out / "logs" / "features.done", ("maskgen",), threads=args.jobs),
+    ]
+    for row in ROWS:
+        if row.train and not any(j.name == f"train:{row.run}" for j in jobs):
+            jobs.append(Job(f"train:{row.run}", _cli("train", row.train[0], "--data", str(data), "--maskgen", str(maskgen),
+                                                     "--out", str(out / "runs" / row.run), "--config", "cpu", *row.train[1:],
+                                                     "--quiet"), out / "runs" / row.run / "metrics.json", ("features",)))
+    for row in ROWS:
+        for split in SPLITS:
+            argv = _cli("eval", "--agent", row.agent, "--data", str(data), "--split", split,
+                        "--out", str(eval_dir(out, row, split)), "--max-episodes", str(args.episodes), "--quiet")
+            after = ("generate",)
+            if row.run:
+                argv[-1:-1] = ["--checkpoint", str(out / "runs" / row.run / "checkpoint.pt")]
+                after = (f"train:{row.run}",)
+            jobs.append(Job(f"eval:{_slug(row.label)}:{split}", argv, eval_dir(out, row, split) / "summary.json", after,
+                            episodes=args.episodes))
+    return jobs
+
+
+def _slug(label: str) -> str:
+    return "".join(c if c.isalnum() else "_" for c in label.lower()).strip("_")
+
+
+def eval_dir(out: Path, row: Row, split: str) -> Path:
+    return out / "eval" / _slug(row.label) / split
+
+
+def run(jobs: list[Job], parallel: int, logs: Path) -> None:
+    """Run the jobs not yet done, ``parallel`` at a time, each when the jobs it waits for are done."""
+    logs.mkdir(parents=True, exist_ok=True)
+    pending = [j for j in jobs if not j.finished()]
+    done = {j.name for j in jobs if j.finished()}
+    running: list[Job] = []
+    print(f"{len(done)} of {len(jobs)} steps already done; {len(pending)} to run", flush=True)
+    while pending or running:
+        ready = [j for j in pending if all(a in done for a in j.after)]
+        for job in sorted(ready, key=lambda j: not j.name.startswith("eval:")):  # finish rows before training more
+            if sum(j.threads for j in running) + job.threads > max(parallel, job.threads):
+                break
+            env = dict(os.environ, OMP_NUM_THREADS=str(job.threads), MKL_NUM_THREADS=str(job.threads))
+            job.process = subprocess.Popen(job.argv, stdout=(logs / f"{_slug(job.name)}.log").open("w"),
+                                           stderr=subprocess.STDOUT, env=env, cwd=ROOT)
+            job.started = time.perf_counter()
+            pending.remove(job)
+            running.append(job)
+            print(f"[{time.strftime('%H:%M:%S')}] start {job.name}: {shlex.join(job.argv)}", flush=True)
+        time.sleep(2)
+        for job in [j for j in running if j.process.poll() is not None]:
+            running.remove(job)
+            minutes = (time.perf_counter() - job.started) / 60
+            if job.process.returncode != 0:
+                for other in running:
+                    other.process.terminate()
+                raise SystemExit(f"{job.name} failed (exit {job.process.returncode}); see {logs / _slug(job.name)}.log, "
+                                 "then run this again to resume")
+            if job.done.suffix == ".done":
+                job.done.write_text("")
+            done.add(job.name)
+            _record_time(logs / "minutes.json", job.name, minutes)
+            print(f"[{time.strftime('%H:%M:%S')}] done  {job.name} in {minutes:.1f} min", flush=True)
+
+
+def _record_time(path: Path, name: str, minutes: float) -> None:
+    times = json.loads(path.read_text()) if path.exists() else {}
+    times[name] = round(minutes, 1)
+    path.write_text(json.dumps(times, indent=1))
+
+
+def _pct(x: float | None) -> str:
+    return "–" if x is None else f"{100 * x:.1f}"
+
+
+def table(args: argparse.Namespace, jobs: list[Job]) -> str:
+    """docs/results.md from the finished runs (rows not yet run are marked so)."""
+    out = Path(args.out)
+    minutes = json.loads((out / "logs" / "minutes.json").read_text()) if (out / "logs" / "minutes.json").exists() else {}
+    lines = [
+        "# Results: MOCA and Seq2Seq in moca_sim",
+        "",
+        "Written by `python tools/results.py` from the runs it made; every number below is what those runs gave.",
+        "SR: task success rate; GC: goal-condition success rate; PLW: weighted by path length (ALFRED's",
+        "leaderboard metrics, `docs/evaluation.md`). All in %. Evaluated on the first "
+        f"{args.episodes} trials of each split, annotation 0, ALFRED's limits (1000 steps, 10 failures).",
+        "",
+        "| Agent | seen SR | seen PLW SR | seen GC | seen PLW GC | unseen SR | unseen PLW SR | unseen GC | unseen PLW GC | train min |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for row in ROWS:
+        cells = []
+        for split in SPLITS:
+            path = eval_dir(out, row, split) / "summary.json"
+            s = json.loads(path.read_text()) if path.exists() else {}
+            cells += [_pct(s.get(k)) for k in ("success_rate", "plw_success_rate", "goal_condition_rate", "plw_goal_condition_rate")]
+        train = "–"
+        if row.run and (out / "runs" / row.run / "metrics.json").exists():
+            train = f"{json.loads((out / 'runs' / row.run / 'metrics.json').read_text())['train_seconds'] / 60:.1f}"
+        lines.append(f"| {row.label} | " + " | ".join(cells) + f" | {train} |")
+    lines += ["", "## Data, mask generator and training", ""]
+    data = out / "data"
+    counts = {s: len(list((data / s).glob("*/trial_*"))) for s in ("train", *SPLITS)} if data.is_dir() else {}
+    lines.append("Dataset: " + ", ".join(f"{n} {s} trials" for s, n in counts.items()) +
+                 f", {args.size}×{args.size} frames with instance masks, 3 language annotations per trial.")
+    mg = out / "maskgen" / "metrics.json"
+    if mg.exists():
+        m = json.loads(mg.read_text())
+        lines += ["", f"Mask generator (ResNet-18 at half width, 128×128, trained from scratch: {m['step']} steps, "
+                  f"{m['epoch']} epochs; {minutes.get('maskgen', '–')} min):", "",
+                  "| split | frames | semantic mIoU | instance mean best IoU | recall@0.5 | precision@0.5 |", "|---|---|---|---|---|---|"]
+        for split in SPLITS:
+            if split in m:
+                q = m[split]
+                lines.append(f"| {split} | {q['n_frames']} | {q['semantic_miou']:.3f} | {q['instance_mean_best_iou']:.3f} | "
+                             f"{q['instance_recall50']:.3f} | {q['instance_precision50']:.3f} |")
+    lines += ["", "Policies (`cpu` config of `agents/imitation/train.py`; valid_seen teacher-forced after the last epoch):", "",
+              "| run | parameters | steps | epochs | train min | valid loss | valid action accuracy |", "|---|---|---|---|---|---|---|"]
+    for job in jobs:
+        if job.name.startswith("train:") and job.finished():
+            m = json.loads(job.done.read_text())
+            lines.append(f"| {job.name[6:]} | {m['parameters']:,} | {m['step']} | {m['epoch']} | {m['train_seconds'] / 60:.1f} | "
+                         f"{m.get('valid_loss', float('nan')):.3f} | {100 * m.get('valid_action_accuracy', 0):.1f} % |")
+    lines += ["", "## Commands", "", "Each step, in order (`python tools/results.py` runs them, two at a time):", ""]
+    for job in jobs:
+        argv = [Path(job.argv[0]).name, *job.argv[1:]]
+        took = f" ({minutes[job.name]} min)" if job.name in minutes else ""
+        lines.append(f"- `{shlex.join(argv)}`{took}")
+    return "\n".join(lines) + "\n"
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--out", default="out/results", help="where every run goes (default out/results)")
+    p.add_argument("--train", type=int, default=240, help="train trials (default 240)")
+    p.add_argument("--valid", type=int, default=30, help="valid_seen and valid_unseen trials each (default 30)")
+    p.add_argument("--size", type=int, default=128, help="frame size (default 128)")
+    p.add_argument("--episodes", type=int, default=12,
+                   help="episodes evaluated per split (default 12; a larger number later adds episodes to the runs)")
+    p.add_argument("--jobs", type=int, default=2, help="commands at once (default 2, one per core)")
+    p.add_argument("--doc", default="docs/results.md", help="the table to write (default docs/results.md)")
+    p.add_argument("--dry-run", action="store_true", help="print the commands and exit")
+    p.add_argument("--table-only", action="store_true", help="write the table from the runs done so far, run nothing")
+    args = p.parse_args()
+    jobs = plan(args)
+    if args.dry_run:
+        for job in jobs:
+            print(("done  " if job.finished() else "to do ") + shlex.join(job.argv))
+        return 0
+    if not args.table_only:
+        run(jobs, args.jobs, Path(args.out) / "logs")
+    Path(args.doc).write_text(table(args, jobs))
+    print(f"wrote {args.doc}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
