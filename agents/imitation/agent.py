@@ -105,6 +105,17 @@ class PolicyAgent:
         mask = (probs[0, 0] > 0.5).numpy()
         return AgentAction(name, mask, note=f"mask {int(mask.sum())} px")
 
+    @torch.no_grad()
+    def observe_expert(self, observation: Observation, action: AgentAction) -> None:
+        """Subgoal evaluation: step the policy on the expert's frame, then feed it the expert's action
+        as the previous one (teacher forcing, as in training)."""
+        pixels = torch.from_numpy(np.array(observation.rgb)).permute(2, 0, 1)[None]
+        _, self.state = self.model.step(self.state, self.maskgen.encode(pixels), torch.tensor([self.prev_action]))
+        name = canonical_action(action.action)
+        self.prev_action = ACTION_VOCAB.index(ALFRED_NAMES.get(name, name))
+        if self.obstruction is not None:
+            self.obstruction.update(observation.rgb, name)
+
     def _object_centric_mask(self, action: str, class_logits: torch.Tensor, pixels: torch.Tensor) -> AgentAction:
         """The mask of the predicted class's instance (eq. 5, or drawn at random) in the frame ``pixels``
         (1, 3, H, W), empty if none is detected."""

@@ -139,3 +139,14 @@ def test_cli_names_what_a_policy_needs(tiny_data, tmp_path, capsys):
     assert "--ablation is MOCA's" in capsys.readouterr().err
     assert main(["features", "--data", str(tiny_data), "--maskgen", str(tmp_path / "missing.pt"), "--quiet"]) == 2
     assert "does not exist" in capsys.readouterr().err
+
+
+def test_trained_moca_follows_the_expert_in_subgoal_evaluation(tiny_data, moca_run, tmp_path, monkeypatch):
+    out, _ = moca_run
+    seen = []
+    original = PolicyAgent.observe_expert
+    monkeypatch.setattr(PolicyAgent, "observe_expert", lambda self, obs, action: seen.append(action.action) or original(self, obs, action))
+    settings = EvalSettings("moca", str(tiny_data), "valid_seen", checkpoint=str(out / "checkpoint.pt"), subgoals=True, max_steps=5)
+    summary = evaluate(settings, tmp_path, progress=False)
+    assert summary["missing"] == 0 and summary["episodes"] >= 2
+    assert seen  # the expert's steps before each later subgoal went through the policy
