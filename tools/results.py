@@ -8,7 +8,8 @@ so running this again after an interruption continues (finished steps are skippe
 3. ``train seq2seq``, ``train moca`` and MOCA's four training ablations;
 4. ``eval`` each row's agent on valid_seen and valid_unseen (the two inference ablations reuse
    MOCA's checkpoint), and the random and expert-replay baselines as floor and ceiling;
-5. write the markdown table from the runs' ``summary.json`` and ``metrics.json``.
+5. write the tables from the runs' ``summary.json`` and ``metrics.json`` into ``--doc``, between
+   its ``results.py`` markers (the text around them is kept).
 
 Up to ``--jobs`` commands run at once, each on one thread (on 2 cores, two one-thread jobs beat one
 two-thread job: the models are small and their per-step overhead does not parallelise).
@@ -167,12 +168,10 @@ def _pct(x: float | None) -> str:
 
 
 def table(args: argparse.Namespace, jobs: list[Job]) -> str:
-    """docs/results.md from the finished runs (rows not yet run are marked so)."""
+    """The tables of docs/results.md from the finished runs (rows not yet run show –)."""
     out = Path(args.out)
     minutes = json.loads((out / "logs" / "minutes.json").read_text()) if (out / "logs" / "minutes.json").exists() else {}
     lines = [
-        "# Results: MOCA and Seq2Seq in moca_sim",
-        "",
         "Written by `python tools/results.py` from the runs it made; every number below is what those runs gave.",
         "SR: task success rate; GC: goal-condition success rate; PLW: weighted by path length (ALFRED's",
         "leaderboard metrics, `docs/evaluation.md`). All in %. Evaluated on the first "
@@ -191,11 +190,25 @@ def table(args: argparse.Namespace, jobs: list[Job]) -> str:
         if row.run and (out / "runs" / row.run / "metrics.json").exists():
             train = f"{json.loads((out / 'runs' / row.run / 'metrics.json').read_text())['train_seconds'] / 60:.1f}"
         lines.append(f"| {row.label} | " + " | ".join(cells) + f" | {train} |")
+    lines += ["", "How the episodes ended (mean over the episodes of each split):", "",
+              "| Agent | seen episodes | seen steps | seen failed actions | unseen episodes | unseen steps | unseen failed actions |",
+              "|---|---|---|---|---|---|---|"]
+    for row in ROWS:
+        cells = []
+        for split in SPLITS:
+            path = eval_dir(out, row, split) / "summary.json"
+            s = json.loads(path.read_text()) if path.exists() else {}
+            cells += [str(s.get(k, "–")) for k in ("episodes", "mean_steps", "failures_per_episode")]
+        lines.append(f"| {row.label} | " + " | ".join(cells) + " |")
     lines += ["", "## Data, mask generator and training", ""]
     data = out / "data"
     counts = {s: len(list((data / s).glob("*/trial_*"))) for s in ("train", *SPLITS)} if data.is_dir() else {}
     lines.append("Dataset: " + ", ".join(f"{n} {s} trials" for s, n in counts.items()) +
                  f", {args.size}×{args.size} frames with instance masks, 3 language annotations per trial.")
+    if (data / "summary.json").exists():
+        g = json.loads((data / "summary.json").read_text())
+        lines.append(f"The expert discarded {g['expert_discarded']} of {g['expert_tasks_tried']} sampled tasks; demonstrations "
+                     f"average {g['mean_low_actions']} low-level actions.")
     mg = out / "maskgen" / "metrics.json"
     if mg.exists():
         m = json.loads(mg.read_text())
@@ -222,6 +235,20 @@ def table(args: argparse.Namespace, jobs: list[Job]) -> str:
     return "\n".join(lines) + "\n"
 
 
+BEGIN, END = "<!-- results.py: begin -->", "<!-- results.py: end -->"
+
+
+def write_doc(path: Path, tables: str) -> None:
+    """Put ``tables`` between the BEGIN and END markers of ``path``, keeping the hand-written text around them."""
+    text = path.read_text() if path.exists() else ""
+    if BEGIN in text and END in text:
+        head, rest = text.split(BEGIN, 1)
+        tail = rest.split(END, 1)[1]
+    else:
+        head, tail = text, ""
+    path.write_text(f"{head}{BEGIN}\n{tables}{END}{tail}")
+
+
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--out", default="out/results", help="where every run goes (default out/results)")
@@ -242,7 +269,7 @@ def main() -> int:
         return 0
     if not args.table_only:
         run(jobs, args.jobs, Path(args.out) / "logs")
-    Path(args.doc).write_text(table(args, jobs))
+    write_doc(Path(args.doc), table(args, jobs))
     print(f"wrote {args.doc}")
     return 0
 
