@@ -46,6 +46,8 @@ class Row:
     train: tuple[str, ...] = ()  # moca-sim train arguments after the model name's position
 
 
+#: The rows also evaluated subgoal by subgoal.
+SUBGOAL_ROWS = ("Seq2Seq (Shridhar et al.)", "MOCA")
 ROWS = (
     Row("Random (floor)", "random", None),
     Row("Seq2Seq (Shridhar et al.)", "seq2seq", "seq2seq", ("seq2seq",)),
@@ -111,6 +113,14 @@ def plan(args: argparse.Namespace) -> list[Job]:
                 after = (f"train:{row.run}",)
             jobs.append(Job(f"eval:{_slug(row.label)}:{split}", argv, eval_dir(out, row, split) / "summary.json", after,
                             episodes=args.episodes))
+    for row in ROWS:  # where the two agents part: ALFRED's subgoal evaluation (the expert up to each subgoal)
+        if row.label in SUBGOAL_ROWS:
+            for split in SPLITS:
+                folder = eval_dir(out, row, split + "_subgoals")
+                argv = _cli("eval", "--agent", row.agent, "--data", str(data), "--split", split, "--out", str(folder),
+                            "--max-episodes", str(args.episodes), "--subgoals", "--checkpoint",
+                            str(out / "runs" / row.run / "checkpoint.pt"), "--quiet")
+                jobs.append(Job(f"subgoals:{_slug(row.label)}:{split}", argv, folder / "summary.json", (f"train:{row.run}",)))
     return jobs
 
 
@@ -200,6 +210,33 @@ def table(args: argparse.Namespace, jobs: list[Job]) -> str:
             s = json.loads(path.read_text()) if path.exists() else {}
             cells += [str(s.get(k, "–")) for k in ("episodes", "mean_steps", "failures_per_episode")]
         lines.append(f"| {row.label} | " + " | ".join(cells) + " |")
+    lines += ["", "Interactions (all episodes of both splits): how many the agent tried, how many succeeded, and for "
+              "object-centric agents how often the mask generator found no instance of the class the agent predicted "
+              "(an empty mask, a failed step):", "",
+              "| Agent | interactions | succeeded | class not detected |", "|---|---|---|---|"]
+    for row in ROWS:
+        tried = ok = missing = 0
+        for split in SPLITS:
+            log = eval_dir(out, row, split) / "episodes.jsonl"
+            for line in log.read_text().splitlines() if log.exists() else []:
+                for a in json.loads(line).get("actions", []):
+                    if a["mask"] is not None or "note" in a:
+                        tried += 1
+                        ok += a["success"]
+                        missing += "not detected" in a.get("note", "")
+        if tried:
+            lines.append(f"| {row.label} | {tried} | {ok} ({100 * ok / tried:.1f} %) | {missing} ({100 * missing / tried:.1f} %) |")
+    subgoal_rows = [(row, split) for row in ROWS if row.label in SUBGOAL_ROWS for split in SPLITS]
+    found = {(row.label, split): json.loads(p.read_text()) for row, split in subgoal_rows
+             if (p := eval_dir(out, row, split + "_subgoals") / "summary.json").exists()}
+    if found:
+        types = sorted({t for s in found.values() for t in s["subgoals"]})
+        lines += ["", "Subgoal evaluation (ALFRED's: the expert up to each subgoal, then the agent alone; success in %, "
+                  "subgoals in brackets):", "", "| Agent | split | " + " | ".join(types) + " |", "|---|---|" + "---|" * len(types)]
+        for (label, split), s in found.items():
+            cells = [f"{100 * s['subgoals'][t]['success_rate']:.1f} ({s['subgoals'][t]['episodes']})" if t in s["subgoals"] else "–"
+                     for t in types]
+            lines.append(f"| {label} | {split} | " + " | ".join(cells) + " |")
     lines += ["", "## Data, mask generator and training", ""]
     data = out / "data"
     counts = {s: len(list((data / s).glob("*/trial_*"))) for s in ("train", *SPLITS)} if data.is_dir() else {}
