@@ -118,7 +118,7 @@ def plan(args: argparse.Namespace) -> list[Job]:
             for split in SPLITS:
                 folder = eval_dir(out, row, split + "_subgoals")
                 argv = _cli("eval", "--agent", row.agent, "--data", str(data), "--split", split, "--out", str(folder),
-                            "--max-episodes", str(args.episodes), "--subgoals", "--checkpoint",
+                            "--max-episodes", str(args.subgoal_trials), "--subgoals", "--checkpoint",
                             str(out / "runs" / row.run / "checkpoint.pt"), "--quiet")
                 jobs.append(Job(f"subgoals:{_slug(row.label)}:{split}", argv, folder / "summary.json", (f"train:{row.run}",)))
     return jobs
@@ -186,6 +186,7 @@ def table(args: argparse.Namespace, jobs: list[Job]) -> str:
         "SR: task success rate; GC: goal-condition success rate; PLW: weighted by path length (ALFRED's",
         "leaderboard metrics, `docs/evaluation.md`). All in %. Evaluated on the first "
         f"{args.episodes} trials of each split, annotation 0, ALFRED's limits (1000 steps, 10 failures).",
+        "Train min: the policy's training time on 2 shared cores (two runs at a time, sometimes beside the test suite).",
         "",
         "| Agent | seen SR | seen PLW SR | seen GC | seen PLW GC | unseen SR | unseen PLW SR | unseen GC | unseen PLW GC | train min |",
         "|---|---|---|---|---|---|---|---|---|---|",
@@ -292,8 +293,10 @@ def main() -> int:
     p.add_argument("--train", type=int, default=240, help="train trials (default 240)")
     p.add_argument("--valid", type=int, default=30, help="valid_seen and valid_unseen trials each (default 30)")
     p.add_argument("--size", type=int, default=128, help="frame size (default 128)")
-    p.add_argument("--episodes", type=int, default=12,
-                   help="episodes evaluated per split (default 12; a larger number later adds episodes to the runs)")
+    p.add_argument("--episodes", type=int, default=30,
+                   help="episodes evaluated per split (default 30; a larger number later adds episodes to the runs)")
+    p.add_argument("--subgoal-trials", type=int, default=12,
+                   help="trials per split whose every subgoal is evaluated, for Seq2Seq and MOCA (default 12)")
     p.add_argument("--jobs", type=int, default=2, help="commands at once (default 2, one per core)")
     p.add_argument("--doc", default="docs/results.md", help="the table to write (default docs/results.md)")
     p.add_argument("--dry-run", action="store_true", help="print the commands and exit")

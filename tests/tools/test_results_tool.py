@@ -22,7 +22,7 @@ def results():
 
 
 def _args(out: Path) -> argparse.Namespace:
-    return argparse.Namespace(out=str(out), train=4, valid=2, size=64, episodes=3, jobs=2)
+    return argparse.Namespace(out=str(out), train=4, valid=2, size=64, episodes=3, subgoal_trials=2, jobs=2)
 
 
 def test_plan_has_every_row_trained_once_and_evaluated_on_both_splits(results, tmp_path):
@@ -32,6 +32,8 @@ def test_plan_has_every_row_trained_once_and_evaluated_on_both_splits(results, t
                       "train:moca_no_object_centric", "train:moca_no_colour_swap"}
     evals = [j for j in jobs if j.name.startswith("eval:")]
     assert len(evals) == 2 * len(results.ROWS)
+    subgoals = [j for j in jobs if j.name.startswith("subgoals:")]
+    assert len(subgoals) == 4 and all("--subgoals" in j.argv for j in subgoals)
     agents = {j.argv[j.argv.index("--agent") + 1] for j in evals}
     assert agents == {"random", "expert", "seq2seq", "moca", "moca-random-instance", "moca-no-obstruction"}
     names = [j.name for j in jobs]
