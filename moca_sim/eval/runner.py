@@ -57,8 +57,16 @@ class EvalSettings:
 _worker: dict = {}
 
 
-def _init_worker(settings: EvalSettings) -> None:
+def _init_worker(settings: EvalSettings, workers: int = 1) -> None:
+    """Load the agent in this process. With several workers each gets one thread for its numerics
+    (unless the user set ``OMP_NUM_THREADS``): a learned agent's small per-step models run several
+    times slower when the workers' threads outnumber the cores."""
+    import os
+
     from moca_sim.eval.agent import load_agent
+
+    if workers > 1:
+        os.environ.setdefault("OMP_NUM_THREADS", "1")
 
     _close_worker()
     _worker.update(settings=settings, agent=load_agent(settings.agent, settings.seed, settings.data, settings.checkpoint),
@@ -142,7 +150,7 @@ def evaluate(settings: EvalSettings, out: str | Path, workers: int = 1, max_epis
     errors = 0
     with open_log(log_path) as log, tqdm(total=len(jobs), initial=len(jobs) - len(todo), disable=not progress,
                                          desc="subgoals" if settings.subgoals else "episodes", unit="ep") as bar:
-        for record in run_jobs(_job, todo, workers, _init_worker, (settings,)):
+        for record in run_jobs(_job, todo, workers, _init_worker, (settings, min(workers, len(todo)))):
             append_jsonl(log, record)
             bar.update(1)
             if "error" in record:
