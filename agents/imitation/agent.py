@@ -27,7 +27,7 @@ import torch
 import torch.nn.functional as F
 
 from agents.imitation.train import load_policy
-from agents.maskgen.model import MaskGenerator
+from agents.maskgen.train import maskgen_from_checkpoint
 from agents.moca.association import choose_instance, random_instance
 from agents.moca.model import START_ACTION
 from agents.moca.obstruction import ObstructionDetector
@@ -41,12 +41,6 @@ _NOT_ACTIONS = [ACTION_VOCAB.index("<<pad>>"), ACTION_VOCAB.index("<<seg>>")]
 #: Simulator action name → ACTION_VOCAB index, for the obstruction detector.
 _SIM_INDEX = {canonical_action(name): k for k, name in enumerate(ACTION_VOCAB) if not name.startswith("<<")}
 ASSOCIATIONS = ("time", "random")
-
-
-def _maskgen(ckpt: dict) -> MaskGenerator:
-    model = MaskGenerator(ckpt["n_classes"], ckpt["config"]["width"], ckpt["config"]["image_size"])
-    model.load_state_dict(ckpt["model"])
-    return model.eval()
 
 
 class PolicyAgent:
@@ -63,7 +57,7 @@ class PolicyAgent:
         if association not in ASSOCIATIONS:
             raise InvalidValueError(f"association must be one of {', '.join(ASSOCIATIONS)}, got {association!r}")
         policy = load_policy(checkpoint, kinds)
-        self.model, self.vocab, self.maskgen = policy.model, policy.vocab, _maskgen(policy.maskgen)
+        self.model, self.vocab, self.maskgen = policy.model, policy.vocab, maskgen_from_checkpoint(policy.maskgen)
         self.association, self.seed = association, seed
         self.obstruction = ObstructionDetector() if obstruction else None
         self.episode = 0
@@ -94,7 +88,7 @@ class PolicyAgent:
             if self.obstruction is not None:
                 name = self.obstruction.restrict(logits, _SIM_INDEX, frame)
                 self.obstruction.update(frame, name)
-        self.prev_action = ACTION_VOCAB.index(ALFRED_NAMES.get(name, name)) if name != "<<stop>>" else ACTION_VOCAB.index(name)
+        self.prev_action = ACTION_VOCAB.index(ALFRED_NAMES.get(name, name))
         if name == "<<stop>>":
             return AgentAction(STOP)
         if name not in INTERACTION:

@@ -100,7 +100,11 @@ def read_checkpoint(path: str | Path) -> dict:
 
 def load_maskgen(path: str | Path) -> MaskGenerator:
     """The trained :class:`MaskGenerator` of a checkpoint, in eval mode."""
-    ckpt = read_checkpoint(path)
+    return maskgen_from_checkpoint(read_checkpoint(path))
+
+
+def maskgen_from_checkpoint(ckpt: dict) -> MaskGenerator:
+    """The trained :class:`MaskGenerator` of a checkpoint dict already read (as a policy checkpoint embeds one), in eval mode."""
     model = MaskGenerator(ckpt["n_classes"], ckpt["config"]["width"], ckpt["config"]["image_size"])
     model.load_state_dict(ckpt["model"])
     return model.eval()
