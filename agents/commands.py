@@ -46,12 +46,25 @@ def _report(metrics: dict, out: str) -> int:
     return 0
 
 
+def _maskgen_arguments(p: argparse.ArgumentParser) -> None:
+    """The options of the mask generator's trainer."""
+    _run_arguments(p)
+    p.add_argument("--sources", nargs="+", choices=["trials", "perception"],
+                   help="the training frames: the trials' (every 4th with --config cpu) and those of moca-sim "
+                   "perception-frames (default both)")
+    p.add_argument("--epochs", type=int, help="epochs over the training frames (default: the config's)")
+
+
 def _train_maskgen(args: argparse.Namespace) -> int:
     from agents.maskgen.train import CPU, PAPER, train_maskgen
 
     config = {"cpu": CPU, "paper": PAPER}[args.config]
     if args.max_steps is not None:
         config = replace(config, max_steps=args.max_steps)
+    if args.sources:
+        config = replace(config, sources=tuple(args.sources))
+    if args.epochs is not None:
+        config = replace(config, epochs=args.epochs)
     metrics = train_maskgen(args.data, args.out, config, resume=not args.restart, progress=not args.quiet)
     return _report(metrics, args.out)
 
@@ -82,9 +95,10 @@ def _policy_description(name: str) -> str:
 MASKGEN = Command(
     help="the instance-mask generator, from a dataset generated with --instance-masks",
     description="Train the instance-mask generator (a ResNet-18 trained from scratch on the dataset's instance masks, "
-                "which must have been generated with --instance-masks) on the train split of --data into --out: "
-                f"{_RUN_FILES} It is evaluated on valid_seen and valid_unseen.",
-    add_arguments=_run_arguments,
+                "which must have been generated with --instance-masks, and on the frames of moca-sim "
+                "perception-frames) on the train split of --data into --out: "
+                f"{_RUN_FILES} It is evaluated on valid_seen and valid_unseen, by class and by mask size.",
+    add_arguments=_maskgen_arguments,
     run=_train_maskgen,
 )
 

@@ -138,6 +138,16 @@ def cmd_generate(args: argparse.Namespace) -> int:
     return 0 if not summary["failed"] else 1
 
 
+def cmd_perception_frames(args: argparse.Namespace) -> int:
+    from moca_sim.data.perception import PerceptionFrames, generate_perception_frames
+
+    for split in args.split:
+        out = generate_perception_frames(args.data, split, args.per_trial, args.workers, args.seed,
+                                         progress=not args.quiet)
+        print(f"{split}: {len(PerceptionFrames(args.data, split))} frames in {out.resolve()}")
+    return 0
+
+
 def cmd_replay(args: argparse.Namespace) -> int:
     from moca_sim.data.trajectory import replay_trial
 
@@ -262,6 +272,21 @@ def parser() -> argparse.ArgumentParser:
                    "larger floor plans (default 1)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_generate)
+
+    p = verbs.add_parser(
+        "perception-frames", help="render frames near objects of every class, for training a mask generator",
+        description="For every trial of each split, render --per-trial frames of its scene (in a state the expert "
+        "reaches) at poses facing an object, its class drawn uniformly among the scene's classes, with the "
+        "ground-truth instance segmentation; into <data>/perception/<split>/. Trial k always gives the same frames; "
+        "an interrupted run resumes where it stopped.")
+    p.add_argument("--data", required=True, help="a dataset folder (moca-sim generate's)")
+    p.add_argument("--split", nargs="+", default=["train"], choices=[s for s in SPLITS if not s.startswith("tests")],
+                   help="the splits (default train)")
+    p.add_argument("--per-trial", type=int, default=8, help="frames per trial (default 8)")
+    p.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
+    p.add_argument("--seed", type=int, default=0, help="seed of every draw (default 0)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_perception_frames)
 
     p = verbs.add_parser(
         "replay",

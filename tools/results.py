@@ -3,13 +3,17 @@
 Every step is a ``moca-sim`` command, and the table lists each one; each resumes where it stopped,
 so running this again after an interruption continues (finished steps are skipped):
 
-1. ``generate`` the dataset (train, valid_seen, valid_unseen; instance masks for the mask generator);
+1. ``generate`` the dataset (train, valid_seen, valid_unseen; instance masks for the mask generator)
+   and ``perception-frames`` (frames near objects of every class, for the mask generator);
 2. ``train maskgen`` (ResNet-18 from scratch) and ``features`` (its frozen backbone on every frame);
 3. ``train seq2seq``, ``train moca`` and MOCA's four training ablations;
-4. ``eval`` each row's agent on valid_seen and valid_unseen (the two inference ablations reuse
-   MOCA's checkpoint), and the random and expert-replay baselines as floor and ceiling;
+4. ``eval`` each row's agent on valid_seen and valid_unseen (the two inference ablations and the
+   oracle-perception rows reuse MOCA's and Seq2Seq's checkpoints), and the random and expert-replay
+   baselines as floor and ceiling;
 5. write the tables from the runs' ``summary.json`` and ``metrics.json`` into ``--doc``, between
-   its ``results.py`` markers (the text around them is kept).
+   its ``results.py`` markers (the text around them is kept), each success rate with its Wilson 95 %
+   interval, and beside the doc the training curves of the policies (``results_curves.png``) and of
+   the mask generator (``results_maskgen_curve.png``) from their ``log.csv``.
 
 Up to ``--jobs`` commands run at once, each on one thread (on 2 cores, two one-thread jobs beat one
 two-thread job: the models are small and their per-step overhead does not parallelise).
@@ -31,6 +35,8 @@ import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+
+from moca_sim.eval.metrics import wilson_interval
 
 ROOT = Path(__file__).resolve().parents[1]
 SPLITS = ("valid_seen", "valid_unseen")
@@ -63,6 +69,8 @@ ROWS = (
     Row("MOCA w/o instance association (random instance)", "moca-random-instance", "moca", ()),
     Row("MOCA w/o obstruction detection", "moca-no-obstruction", "moca", ()),
     Row("MOCA w/o colour swap", "moca", "moca_no_colour_swap", ("moca", "--ablation", "no-colour-swap")),
+    Row("Seq2Seq with ground-truth masks", "seq2seq-oracle-masks", "seq2seq", ()),
+    Row("MOCA with ground-truth masks", "moca-oracle-masks", "moca", ()),
     Row("Expert replay (ceiling)", "expert", None),
 )
 
@@ -118,10 +126,18 @@ def plan(args: argparse.Namespace) -> list[Job]:
             threads=args.jobs,
         ),
         Job(
+            "perception",
+            _cli("perception-frames", "--data", str(data), "--split", "train", "--per-trial", str(args.per_trial),
+                 "--workers", str(args.jobs), "--quiet"),
+            out / "logs" / "perception.done",
+            ("generate",),
+            threads=args.jobs,
+        ),
+        Job(
             "maskgen",
             _cli("train", "maskgen", "--data", str(data), "--out", str(maskgen.parent), "--config", "cpu", "--quiet"),
             maskgen.parent / "metrics.json",
-            ("generate",),
+            ("perception",),
             threads=args.jobs,
         ),
         Job(
@@ -233,16 +249,89 @@ def _pct(x: float | None) -> str:
     return "–" if x is None else f"{100 * x:.1f}"
 
 
-def table(args: argparse.Namespace, jobs: list[Job]) -> str:
-    """The tables of docs/results.md from the finished runs (rows not yet run show –)."""
+def success_interval(summary: dict) -> tuple[float, float] | None:
+    """The Wilson 95 % interval of a summary's success rate: its ``success_rate_ci``, or for a summary
+    written before it had one, from its ``episodes`` and ``success_rate`` (None without episodes)."""
+    if summary.get("success_rate_ci") is not None:
+        low, high = summary["success_rate_ci"]
+        return low, high
+    n, rate = summary.get("episodes", 0), summary.get("success_rate")
+    if not n or rate is None:
+        return None
+    return wilson_interval(round(rate * n), n)
+
+
+def sr_cell(summary: dict) -> str:
+    """A summary's success rate in % with its 95 % interval: ``12.0 [7.0, 19.9]`` (– if not run)."""
+    rate, interval = summary.get("success_rate"), success_interval(summary)
+    if rate is None or interval is None:
+        return _pct(rate)
+    return f"{_pct(rate)} [{_pct(interval[0])}, {_pct(interval[1])}]"
+
+
+#: The pictures written beside the doc: the policies' training curves and the mask generator's.
+CURVES, MASKGEN_CURVE = "results_curves.png", "results_maskgen_curve.png"
+
+
+def curve_pictures(out: Path, jobs: list[Job], folder: Path) -> list[str]:
+    """Draw the training curves of the runs with a logged loss into ``folder``; the doc's lines showing them."""
+    from agents.curves import plot_training_curves, read_curves  # matplotlib and torch: only when drawing
+
+    lines = []
+    policies = {j.name[6:]: j.done.parent for j in jobs if j.name.startswith("train:")}
+    policies = {name: d for name, d in policies.items() if (d / "log.csv").is_file() and read_curves(d).get("loss")}
+    if policies:
+        plot_training_curves(policies, folder / CURVES, title="Policies (cpu config)")
+        lines += ["", "Training curves of the policies (their `log.csv`; `tensorboard --logdir "
+                  f"{out / 'runs'}` shows the same):", "", f"![Training curves of the policies]({CURVES})"]
+    maskgen = out / "maskgen"
+    if (maskgen / "log.csv").is_file() and read_curves(maskgen).get("loss"):
+        plot_training_curves({"mask generator": maskgen}, folder / MASKGEN_CURVE, title="Mask generator")
+        lines += ["", "The mask generator's training loss:", "",
+                  f"![Training loss of the mask generator]({MASKGEN_CURVE})"]
+    return lines
+
+
+#: Classes shown in the mask generator's per-class table: those with at least this many instances in a split.
+MIN_CLASS_INSTANCES = 20
+
+
+def maskgen_breakdown(metrics: dict) -> list[str]:
+    """The mask generator's recall and precision at IoU 0.5 by mask size and by class, per split."""
+    splits = [s for s in SPLITS if "by_size" in metrics.get(s, {})]
+    if not splits:
+        return []
+    lines = ["", "By mask size (recall / precision at IoU 0.5, instances in brackets):", "",
+             "| split | " + " | ".join(metrics[splits[0]]["by_size"]) + " |", "|---|" + "---|" * 3]
+    for split in splits:
+        cells = [f"{v['recall50']:.2f} / {v['precision50']:.2f} ({v['n_instances']})"
+                 for v in metrics[split]["by_size"].values()]
+        lines.append(f"| {split} | " + " | ".join(cells) + " |")
+    classes = sorted({c for s in splits for c, v in metrics[s]["by_class"].items()
+                      if v["n_instances"] >= MIN_CLASS_INSTANCES})
+    lines += ["", f"By class (classes with at least {MIN_CLASS_INSTANCES} instances in a split; recall / precision):",
+              "", "| class | " + " | ".join(splits) + " |", "|---|" + "---|" * len(splits)]
+    for c in classes:
+        cells = []
+        for split in splits:
+            v = metrics[split]["by_class"].get(c)
+            cells.append("–" if v is None else f"{v['recall50']:.2f} / {v['precision50']:.2f} ({v['n_instances']})")
+        lines.append(f"| {c} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def table(args: argparse.Namespace, jobs: list[Job], pictures: Path | None = None) -> str:
+    """The tables of docs/results.md from the finished runs (rows not yet run show –); with
+    ``pictures`` (the doc's folder) also the training curves, drawn there (:func:`curve_pictures`)."""
     out = Path(args.out)
     minutes = (
         json.loads((out / "logs" / "minutes.json").read_text()) if (out / "logs" / "minutes.json").exists() else {}
     )
     lines = [
         "Written by `python tools/results.py` from the runs it made; every number below is what those runs gave.",
-        "SR: task success rate; GC: goal-condition success rate; PLW: weighted by path length (ALFRED's",
-        "leaderboard metrics, `docs/evaluation.md`). All in %. Evaluated on the first "
+        "SR: task success rate, with its Wilson 95 % interval in brackets; GC: goal-condition success rate;",
+        "PLW: weighted by path length (ALFRED's leaderboard metrics, `docs/evaluation.md`). All in %.",
+        "Evaluated on the first "
         f"{args.episodes} trials of each split, annotation 0, ALFRED's limits (1000 steps, 10 failures).",
         "Train min: the policy's training time on 2 shared cores (two runs at a time, sometimes beside the "
         "test suite).",
@@ -256,9 +345,8 @@ def table(args: argparse.Namespace, jobs: list[Job]) -> str:
         for split in SPLITS:
             path = eval_dir(out, row, split) / "summary.json"
             s = json.loads(path.read_text()) if path.exists() else {}
-            cells += [
-                _pct(s.get(k))
-                for k in ("success_rate", "plw_success_rate", "goal_condition_rate", "plw_goal_condition_rate")
+            cells += [sr_cell(s)] + [
+                _pct(s.get(k)) for k in ("plw_success_rate", "goal_condition_rate", "plw_goal_condition_rate")
             ]
         train = "–"
         if row.run and (out / "runs" / row.run / "metrics.json").exists():
@@ -335,8 +423,10 @@ def table(args: argparse.Namespace, jobs: list[Job]) -> str:
         m = json.loads(mg.read_text())
         lines += [
             "",
-            f"Mask generator (ResNet-18 at half width, 128×128, trained from scratch: {m['step']} steps, "
-            f"{m['epoch']} epochs; {minutes.get('maskgen', '–')} min):",
+            f"Mask generator (ResNet-18 at half width with a stride-2 refinement path, {args.size}×{args.size}, "
+            f"trained from scratch on every 4th trial frame and {args.per_trial} perception frames per train trial: "
+            f"{m['step']} steps, {m['epoch']} epochs; {minutes.get('maskgen', '–')} min), on the valid splits' "
+            "trial frames (what the agents see):",
             "",
             "| split | frames | semantic mIoU | instance mean best IoU | recall@0.5 | precision@0.5 |",
             "|---|---|---|---|---|---|",
@@ -348,6 +438,7 @@ def table(args: argparse.Namespace, jobs: list[Job]) -> str:
                     f"| {split} | {q['n_frames']} | {q['semantic_miou']:.3f} | {q['instance_mean_best_iou']:.3f} | "
                     f"{q['instance_recall50']:.3f} | {q['instance_precision50']:.3f} |"
                 )
+        lines += maskgen_breakdown(m)
     lines += [
         "",
         "Policies (`cpu` config of `agents/imitation/train.py`; valid_seen teacher-forced after the last epoch):",
@@ -363,6 +454,8 @@ def table(args: argparse.Namespace, jobs: list[Job]) -> str:
                 f"{m['train_seconds'] / 60:.1f} | "
                 f"{m.get('valid_loss', float('nan')):.3f} | {100 * m.get('valid_action_accuracy', 0):.1f} % |"
             )
+    if pictures is not None:
+        lines += curve_pictures(out, jobs, pictures)
     lines += ["", "## Commands", "", "Each step, in order (`python tools/results.py` runs them, two at a time):", ""]
     for job in jobs:
         argv = [Path(job.argv[0]).name, *job.argv[1:]]
@@ -385,23 +478,30 @@ def write_doc(path: Path, tables: str) -> None:
     path.write_text(f"{head}{BEGIN}\n{tables}{END}{tail}")
 
 
-def main() -> int:
+def parser() -> argparse.ArgumentParser:
+    """The command line of this tool."""
     p = argparse.ArgumentParser(
         description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter
     )
     p.add_argument("--out", default="out/results", help="where every run goes (default out/results)")
-    p.add_argument("--train", type=int, default=240, help="train trials (default 240)")
-    p.add_argument("--valid", type=int, default=30, help="valid_seen and valid_unseen trials each (default 30)")
+    p.add_argument("--train", type=int, default=2000, help="train trials (default 2000)")
+    p.add_argument("--valid", type=int, default=100, help="valid_seen and valid_unseen trials each (default 100)")
     p.add_argument("--size", type=int, default=128, help="frame size (default 128)")
-    p.add_argument("--episodes", type=int, default=30,
-                   help="episodes evaluated per split (default 30; a larger number later adds episodes to the runs)")
+    p.add_argument("--per-trial", type=int, default=8,
+                   help="perception frames rendered per train trial for the mask generator (default 8)")
+    p.add_argument("--episodes", type=int, default=100,
+                   help="episodes evaluated per split (default 100; a larger number later adds episodes to the runs)")
     p.add_argument("--subgoal-trials", type=int, default=12,
                    help="trials per split whose every subgoal is evaluated, for Seq2Seq and MOCA (default 12)")
     p.add_argument("--jobs", type=int, default=2, help="commands at once (default 2, one per core)")
     p.add_argument("--doc", default="docs/results.md", help="the table to write (default docs/results.md)")
     p.add_argument("--dry-run", action="store_true", help="print the commands and exit")
     p.add_argument("--table-only", action="store_true", help="write the table from the runs done so far, run nothing")
-    args = p.parse_args()
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parser().parse_args(argv)
     jobs = plan(args)
     if args.dry_run:
         for job in jobs:
@@ -409,7 +509,7 @@ def main() -> int:
         return 0
     if not args.table_only:
         run(jobs, args.jobs, Path(args.out) / "logs")
-    write_doc(Path(args.doc), table(args, jobs))
+    write_doc(Path(args.doc), table(args, jobs, Path(args.doc).parent))
     print(f"wrote {args.doc}")
     return 0
 

@@ -13,9 +13,26 @@ steps the policy with the previous action, and takes the most likely action (``<
   A model with a mask decoder (Seq2Seq, MOCA w/o object-centric) upsamples its mask logits to the
   frame and thresholds them at probability 0.5.
 
-Each action carries a ``note`` (the predicted class and its probability, or the mask's size) that
-episode records keep and ``moca-sim viz`` draws. The factories below are the names ``moca-sim eval
---agent`` knows: ``moca``, ``seq2seq``, ``moca-random-instance`` and ``moca-no-obstruction``.
+**Oracle perception** (``masks="oracle"``: ``moca-oracle-masks``, ``seq2seq-oracle-masks``) keeps
+the trained policy, actions and classes as they are, and replaces only the mask by a ground-truth
+instance mask from the harness (the agent declares ``wants_ground_truth``, so its observations carry
+``instances`` and ``instance_classes``), so that a results row tells the policy's errors from the
+perception's:
+
+- MOCA (a class head): the ground-truth instances of the predicted class visible in the frame are
+  the candidates of eq. 5 (:func:`~agents.moca.association.choose_instance`), each scored by its
+  pixel count (a new class takes the largest, a repeated one the nearest the last chosen); with
+  none visible the mask is empty (a failed step, no peak-region fallback) and the note says
+  ``oracle: no ... visible``. The mask generator's detections are not computed.
+- Seq2Seq (a mask decoder; also MOCA w/o object-centric masks): the visible instance whose mask
+  has the largest IoU with the predicted (thresholded) mask; if the predicted mask is empty or
+  overlaps no instance, the instance nearest the pixel where the predicted mask probability peaks
+  (see :func:`oracle_instance_for_mask`); with no instance visible, an empty mask.
+
+Each action carries a ``note`` (the predicted class and its probability, or the mask's size, then
+what the oracle chose) that episode records keep and ``moca-sim viz`` draws. The factories below
+are the names ``moca-sim eval --agent`` knows: ``moca``, ``seq2seq``, ``moca-random-instance``,
+``moca-no-obstruction``, ``moca-oracle-masks`` and ``seq2seq-oracle-masks``.
 """
 
 from __future__ import annotations
@@ -43,14 +60,63 @@ _NOT_ACTIONS = [ACTION_VOCAB.index("<<pad>>"), ACTION_VOCAB.index("<<seg>>")]
 #: Simulator action name → ACTION_VOCAB index, for the obstruction detector.
 _SIM_INDEX = {canonical_action(name): k for k, name in enumerate(ACTION_VOCAB) if not name.startswith("<<")}
 ASSOCIATIONS = ("time", "random")
+MASKS = ("learned", "oracle")
+_CLASS_INDEX = {name: k for k, name in enumerate(CLASS_VOCAB)}
+
+
+def visible_instances(observation: Observation) -> tuple[np.ndarray, np.ndarray, list[str]]:
+    """The ground-truth objects seen in ``observation``: their indices into the scene's objects (sorted),
+    their masks (N, H, W) bool and their class names. Refuses an observation without the ground truth."""
+    if observation.instances is None or observation.instance_classes is None:
+        raise InvalidValueError("an oracle-mask agent needs observations with ground-truth instances; "
+                                "the harness gives them to an agent whose wants_ground_truth is true")
+    seg = np.asarray(observation.instances)
+    ids = np.unique(seg[seg >= 0])
+    masks = seg[None] == ids[:, None, None] if len(ids) else np.zeros((0, *seg.shape), bool)
+    return ids, masks, [observation.instance_classes[int(i)] for i in ids]
+
+
+def oracle_instance_for_mask(predicted: np.ndarray, probs: np.ndarray, masks: np.ndarray) -> tuple[int | None, str]:
+    """Which ground-truth instance (an index into ``masks``, N×H×W bool) stands for a predicted mask,
+    and how it was chosen (``"IoU 0.42"`` or ``"nearest its peak"``); ``(None, "")`` with no instance.
+
+    - The instance with the largest IoU with ``predicted`` (H×W bool), if any overlaps it (IoU > 0);
+      a tie goes to the first (the lowest object index), so the choice is deterministic. IoU, not
+      the overlap alone, so that a large object (the counter) under a small predicted mask does not
+      win against the small object the mask covers.
+    - Otherwise (an empty predicted mask, or one on walls and floor only) the instance with a pixel
+      nearest (Euclidean, in pixels) to the peak of ``probs`` (H×W, the predicted mask probability;
+      its first argmax in row-major order): thresholding at 0.5 may leave nothing, but the peak is
+      still where the decoder thinks the target most likely is, and an instance covering the peak
+      is at distance 0. Distance to the instance's nearest pixel rather than to its centre, so that
+      a large object the peak lies next to is not passed over for a small one whose centre is
+      nearer. Ties again go to the first.
+    """
+    if len(masks) == 0:
+        return None, ""
+    flat = masks.reshape(len(masks), -1)
+    pred = np.asarray(predicted, bool).reshape(-1)
+    inter = (flat & pred).sum(axis=1)
+    union = (flat | pred).sum(axis=1)
+    iou = inter / np.maximum(union, 1)
+    if iou.max() > 0:
+        best = int(np.argmax(iou))
+        return best, f"IoU {iou[best]:.2f}"
+    peak = np.array(np.unravel_index(int(np.argmax(probs)), probs.shape))
+    distances = [np.min(np.linalg.norm(np.argwhere(m) - peak, axis=1)) for m in masks]
+    return int(np.argmin(distances)), "nearest its peak"
 
 
 class PolicyAgent:
     """A trained policy checkpoint (``moca-sim train moca|seq2seq``) acting in the harness.
 
     ``association`` is ``"time"`` (eq. 5) or ``"random"``; ``obstruction`` switches obstruction
-    detection; ``kinds`` are the checkpoint kinds accepted; ``seed`` seeds the random association.
+    detection; ``masks`` is ``"learned"`` (the model's own perception) or ``"oracle"`` (ground-truth
+    instance masks, see the module docstring; the agent then sets ``wants_ground_truth``);
+    ``kinds`` are the checkpoint kinds accepted; ``seed`` seeds the random association.
     """
+
+    wants_ground_truth = False
 
     def __init__(
         self,
@@ -59,6 +125,7 @@ class PolicyAgent:
         association: str = "time",
         obstruction: bool = True,
         kinds: tuple[str, ...] = ("moca", "seq2seq"),
+        masks: str = "learned",
     ):
         if checkpoint is None:
             raise InvalidValueError(
@@ -66,9 +133,14 @@ class PolicyAgent:
             )
         if association not in ASSOCIATIONS:
             raise InvalidValueError(f"association must be one of {', '.join(ASSOCIATIONS)}, got {association!r}")
+        if masks not in MASKS:
+            raise InvalidValueError(f"masks must be one of {', '.join(MASKS)}, got {masks!r}")
+        if masks == "oracle" and association != "time":
+            raise InvalidValueError("oracle masks use instance association in time; give association='time'")
         policy = load_policy(checkpoint, kinds)
         self.model, self.vocab, self.maskgen = policy.model, policy.vocab, maskgen_from_checkpoint(policy.maskgen)
-        self.association, self.seed = association, seed
+        self.association, self.seed, self.masks = association, seed, masks
+        self.wants_ground_truth = masks == "oracle"
         self.obstruction = ObstructionDetector() if obstruction else None
         self.episode = 0
 
@@ -104,12 +176,21 @@ class PolicyAgent:
         if name not in INTERACTION:
             return AgentAction(name)
         if "class_logits" in out:
+            if self.masks == "oracle":
+                return self._oracle_class_mask(name, out["class_logits"][0], observation)
             return self._object_centric_mask(name, out["class_logits"][0], pixels)
         probs = torch.sigmoid(
             F.interpolate(out["mask_logits"], size=frame.shape[:2], mode="bilinear", align_corners=False)
-        )
-        mask = (probs[0, 0] > 0.5).numpy()
-        return AgentAction(name, mask, note=f"mask {int(mask.sum())} px")
+        )[0, 0].numpy()
+        mask = probs > 0.5
+        note = f"mask {int(mask.sum())} px"
+        if self.masks == "oracle":
+            ids, masks, classes = visible_instances(observation)
+            best, how = oracle_instance_for_mask(mask, probs, masks)
+            if best is None:
+                return AgentAction(name, np.zeros_like(mask), note=note + ", oracle: no instance visible")
+            return AgentAction(name, masks[best], note=note + f", oracle mask {classes[best]} ({how})")
+        return AgentAction(name, mask, note=note)
 
     @torch.no_grad()
     def observe_expert(self, observation: Observation, action: AgentAction) -> None:
@@ -146,6 +227,25 @@ class PolicyAgent:
         return AgentAction(action, np.zeros(pixels.shape[-2:], bool) if mask is None else mask, note=note)
 
 
+    def _oracle_class_mask(self, action: str, class_logits: torch.Tensor, observation: Observation) -> AgentAction:
+        """The ground-truth mask of the predicted class's visible instance that eq. 5 picks (scores:
+        pixel counts); an empty mask if no instance of the class is visible."""
+        probs = class_logits.softmax(0)
+        probs[0] = 0  # <<none>> is never an interaction's target
+        target = int(probs.argmax())
+        note = f"class {CLASS_VOCAB[target]} ({float(probs[target]):.2f})"
+        ids, masks, classes = visible_instances(observation)
+        mask = None
+        if len(ids):
+            class_ids = np.array([_CLASS_INDEX.get(c, -1) for c in classes])
+            mask, self.associated = choose_instance(masks, masks.reshape(len(masks), -1).sum(axis=1), class_ids,
+                                                    target, self.associated)
+        if mask is None:
+            return AgentAction(action, np.zeros(observation.rgb.shape[:2], bool),
+                               note=note + f", oracle: no {CLASS_VOCAB[target]} visible")
+        return AgentAction(action, mask, note=note + ", oracle mask")
+
+
 def moca(seed: int = 0, data: Path | None = None, checkpoint: str | Path | None = None) -> PolicyAgent:
     """MOCA (any of its trained ablations) with instance association in time and obstruction detection."""
     return PolicyAgent(checkpoint, seed, kinds=("moca",))
@@ -164,3 +264,13 @@ def moca_random_instance(seed: int = 0, data: Path | None = None, checkpoint: st
 def moca_no_obstruction(seed: int = 0, data: Path | None = None, checkpoint: str | Path | None = None) -> PolicyAgent:
     """MOCA w/o obstruction detection."""
     return PolicyAgent(checkpoint, seed, obstruction=False, kinds=("moca",))
+
+
+def moca_oracle_masks(seed: int = 0, data: Path | None = None, checkpoint: str | Path | None = None) -> PolicyAgent:
+    """MOCA's policy (MOCA's checkpoint) with ground-truth instance masks of the class it predicts."""
+    return PolicyAgent(checkpoint, seed, kinds=("moca",), masks="oracle")
+
+
+def seq2seq_oracle_masks(seed: int = 0, data: Path | None = None, checkpoint: str | Path | None = None) -> PolicyAgent:
+    """Seq2Seq's policy with its predicted mask replaced by the ground-truth instance it best overlaps."""
+    return PolicyAgent(checkpoint, seed, obstruction=False, kinds=("seq2seq",), masks="oracle")

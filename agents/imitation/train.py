@@ -11,7 +11,8 @@ policy trained on that mask generator.
 
 A run folder holds ``log.csv`` (one row per step: ``step, epoch, lr, loss`` and each loss term,
 ``seconds`` of training summed over resumed runs; an epoch's last row also has ``valid_loss`` and
-``valid_action_accuracy``, teacher-forced on ``valid_split``), ``checkpoint.pt`` (at the end of every
+``valid_action_accuracy``, teacher-forced on ``valid_split``; the same scalars for TensorBoard in
+``tensorboard/``, :class:`agents.runs.TrainingLog`), ``checkpoint.pt`` (at the end of every
 epoch and when ``max_steps`` stops a run, atomically) and ``metrics.json``. The checkpoint is
 self-contained: the policy, its vocabulary, its config and the mask generator it was trained on
 (whose backbone it needs at inference and whose detections MOCA's masks come from). The shuffle
@@ -48,6 +49,9 @@ MODELS = ("moca", "seq2seq")
 SWAPS = 2
 LOG_COLUMNS = ("step", "epoch", "lr", "loss", "action", "class_", "mask", "subgoal", "progress", "seconds",
                "valid_loss", "valid_action_accuracy")
+#: The columns TensorBoard shows under ``losses/`` (the total, eq. 1's terms and the validation loss); the
+#: rest go under ``charts/``.
+LOSS_COLUMNS = ("loss", "action", "class_", "mask", "subgoal", "progress", "valid_loss")
 #: Random streams: the epoch's shuffle and the step's dropout (as torch's global seed, which dropout draws from).
 _SHUFFLE, _DROPOUT = 0, 1
 
@@ -245,10 +249,9 @@ def train_policy(kind: str, data_root: str | Path, maskgen: str | Path, out_dir:
     per_epoch = math.ceil(len(dataset) / config.batch_size)
     total = config.epochs * per_epoch if config.max_steps is None else min(config.max_steps, config.epochs * per_epoch)
     model.train()
-    log_file, log = runs.open_csv_log(out / runs.LOG, LOG_COLUMNS, state["step"] if resuming else None)
     last_valid: dict = {}
     with (
-        log_file,
+        runs.TrainingLog(out, LOG_COLUMNS, state["step"] if resuming else None, LOSS_COLUMNS) as log,
         tqdm(total=total, initial=min(state["step"], total), disable=not progress, desc=kind, unit="step") as bar,
     ):
         while state["epoch"] < config.epochs and state["step"] < total:
@@ -275,8 +278,7 @@ def train_policy(kind: str, data_root: str | Path, maskgen: str | Path, out_dir:
                 if epoch_ends and valid_loader is not None:
                     last_valid = _validate(model, valid_loader)
                     row |= {k: f"{v:.6f}" for k, v in last_valid.items()}
-                log.writerow(row)
-                log_file.flush()
+                log.write(row)
                 bar.update(1)
                 bar.set_postfix(loss=f"{state['loss']:.3f}", epoch=state["epoch"])
                 t0 = time.perf_counter()

@@ -7,10 +7,15 @@ a confidence) and trains from scratch on simulator frames:
 
 1. the frame (uint8 RGB) is scaled to [0, 1], normalised with the ImageNet per-channel constants
    :data:`MEAN` / :data:`STD` and resized to ``input_size`` × ``input_size``;
-2. a :class:`~agents.maskgen.resnet.ResNet18` gives stages C2..C5; an FPN-style decoder (1×1 lateral
-   convs, nearest-neighbour top-down sum, a 3×3 conv) merges them at stride 4;
-3. two heads predict per-pixel class logits over ``CLASS_VOCAB`` (0 = ``<<none>>``, background) and an
-   instance-boundary logit (see :mod:`agents.maskgen.targets`); both are upsampled back to the frame size;
+2. a :class:`~agents.maskgen.resnet.ResNet18` gives the stem C1 (stride 2) and stages C2..C5; an
+   FPN-style decoder (1×1 lateral convs, nearest-neighbour top-down sum, a 3×3 conv) merges C2..C5 at
+   stride 4, where two heads predict per-pixel class logits over ``CLASS_VOCAB`` (0 = ``<<none>>``,
+   background) and an instance-boundary logit (see :mod:`agents.maskgen.targets`);
+3. a U-Net-style refinement path carries the stride-4 features up to the input's own resolution, joined by
+   skip connections from the stem (stride 2) and from a 3×3 conv on the image itself (stride 1), and adds
+   a per-pixel correction to both heads' (bilinearly upsampled) logits. The stride-4 heads alone cannot
+   draw an object of a few pixels (a 3×3-pixel mug is under one cell); the fine path can. Both outputs
+   are resized to the frame's size if it differs from ``input_size``;
 4. :func:`decode_detections` takes the per-pixel argmax class, removes the predicted boundary pixels, splits
    each class into 4-connected components, gives each removed boundary pixel back to the nearest
    component of its class within :data:`REGROW_PIXELS`, drops components under ``min_pixels`` and scores
@@ -31,15 +36,16 @@ import torch.nn.functional as F
 from scipy import ndimage
 from torch import nn
 
-from agents.maskgen.resnet import STAGES, ResNet18
+from agents.maskgen.resnet import STAGES, STEM, ResNet18
 from moca_sim.data.datasets import CLASS_VOCAB
 from moca_sim.errors import InvalidValueError
 
 #: Per-channel RGB mean and standard deviation of ImageNet (torchvision's constants), applied to frames in [0, 1].
 MEAN = (0.485, 0.456, 0.406)
 STD = (0.229, 0.224, 0.225)
-#: Default smallest instance kept, in pixels of the frame.
-MIN_PIXELS = 16
+#: Default smallest instance kept, in pixels of the frame: a 128×128 frame shows a small object a few
+#: metres away in under ten pixels, and ALFRED's rule can act on any mask that covers some of it.
+MIN_PIXELS = 4
 #: How far (pixels) a removed boundary pixel may be from a component of its class to be given back to it.
 REGROW_PIXELS = 3
 
@@ -60,10 +66,11 @@ def _conv_relu(in_channels: int, out_channels: int) -> nn.Sequential:
 
 
 class MaskGenerator(nn.Module):
-    """ResNet-18 backbone + FPN-style decoder at stride 4 + class and boundary heads (see the module docstring).
+    """ResNet-18 backbone + FPN-style decoder at stride 4 + class and boundary heads, refined at stride 2 and 1
+    by a U-Net-style skip path (see the module docstring).
 
     ``width`` scales the backbone's and the decoder's channels (1.0: the exact ResNet-18, a 128-channel
-    decoder); ``input_size`` is the square size every frame is resized to.
+    decoder, a 32-channel fine path); ``input_size`` is the square size every frame is resized to.
     """
 
     def __init__(self, n_classes: int = len(CLASS_VOCAB), width: float = 1.0, input_size: int = 224):
@@ -81,6 +88,13 @@ class MaskGenerator(nn.Module):
         self.smooth = _conv_relu(decoder, decoder)
         self.class_head = nn.Sequential(_conv_relu(decoder, decoder), nn.Conv2d(decoder, n_classes, 1))
         self.boundary_head = nn.Sequential(_conv_relu(decoder, decoder), nn.Conv2d(decoder, 1, 1))
+        fine = max(8, decoder // 4)
+        self.fine_reduce = nn.Conv2d(decoder, fine, 1)  # stride-4 features, narrowed for the fine path
+        self.stem_lateral = nn.Conv2d(self.backbone.channels["C2"], fine, 1)  # the stem has C2's width
+        self.refine2 = _conv_relu(2 * fine, fine)  # stride 2: upsampled features + the stem
+        self.fine_head = nn.Conv2d(fine, n_classes + 1, 1)  # corrections to the class and boundary logits
+        nn.init.zeros_(self.fine_head.weight)  # start as the stride-4 heads alone
+        nn.init.zeros_(self.fine_head.bias)
         self.register_buffer("mean", torch.tensor(MEAN).view(1, 3, 1, 1), persistent=False)
         self.register_buffer("std", torch.tensor(STD).view(1, 3, 1, 1), persistent=False)
 
@@ -101,17 +115,25 @@ class MaskGenerator(nn.Module):
 
     def forward(self, frames: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """Class logits [B, n_classes, H, W] and boundary logits [B, 1, H, W] at the frames' own size H×W."""
-        features = self.backbone.forward_features(self._normalise(frames))
+        logits = F.interpolate(self.logits(frames), size=frames.shape[-2:], mode="bilinear", align_corners=False)
+        return logits[:, :-1], logits[:, -1:]
+
+    def logits(self, frames: torch.Tensor) -> torch.Tensor:
+        """Class and boundary logits together, [B, n_classes + 1, input_size/2, input_size/2]: the network's own
+        output, at stride 2 (training samples it at points rather than upsampling all of it, see
+        :mod:`agents.maskgen.loss`)."""
+        image = self._normalise(frames)
+        features = self.backbone.forward_features(image)
         x = self.lateral[STAGES[-1]](features[STAGES[-1]])
         for stage in reversed(STAGES[:-1]):
             lateral = self.lateral[stage](features[stage])
             x = lateral + F.interpolate(x, size=lateral.shape[-2:], mode="nearest")
         x = self.smooth(x)
-        size = frames.shape[-2:]
-        return tuple(
-            F.interpolate(head(x), size=size, mode="bilinear", align_corners=False)
-            for head in (self.class_head, self.boundary_head)
-        )
+        coarse = torch.cat([self.class_head(x), self.boundary_head(x)], 1)  # stride 4
+        stem = self.stem_lateral(features[STEM])
+        fine = self.refine2(torch.cat([F.interpolate(self.fine_reduce(x), size=stem.shape[-2:], mode="bilinear",
+                                                     align_corners=False), stem], 1))
+        return F.interpolate(coarse, size=fine.shape[-2:], mode="bilinear", align_corners=False) + self.fine_head(fine)
 
     def predict(self, frames, min_pixels: int = MIN_PIXELS, boundary_threshold: float = 0.5) -> list[list[Detection]]:
         """The detections of each frame, best score first; ``frames`` uint8 [B, 3, H, W] or one [H, W, 3]

@@ -18,6 +18,8 @@ from moca_sim.errors import InvalidValueError
 STAGE_WIDTHS = (64, 128, 256, 512)
 #: Stage names: C2..C5 have strides 4, 8, 16 and 32.
 STAGES = ("C2", "C3", "C4", "C5")
+#: The stem's output (conv1, BN, ReLU; before the max-pool), at stride 2.
+STEM = "C1"
 
 
 class BasicBlock(nn.Module):
@@ -76,9 +78,10 @@ class ResNet18(nn.Module):
                 nn.init.zeros_(m.bn2.weight)
 
     def forward_features(self, x: torch.Tensor) -> dict[str, torch.Tensor]:
-        """The output of every stage: ``{"C2": stride 4, "C3": 8, "C4": 16, "C5": 32}``."""
-        x = self.maxpool(self.relu(self.bn1(self.conv1(x))))
-        out = {}
+        """The stem's and every stage's output: ``{"C1": stride 2, "C2": 4, "C3": 8, "C4": 16, "C5": 32}``."""
+        stem = self.relu(self.bn1(self.conv1(x)))
+        x = self.maxpool(stem)
+        out = {STEM: stem}
         for name, layer in zip(STAGES, (self.layer1, self.layer2, self.layer3, self.layer4), strict=True):
             x = layer(x)
             out[name] = x

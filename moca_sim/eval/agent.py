@@ -9,7 +9,9 @@ simulator picks the object under the mask by ALFRED's rule. ``Stop`` ends the ep
 Agents are named on the command line by the names installed packages register in the entry-point
 group ``moca_sim.agents`` (:mod:`moca_sim.plugins`): the reference ones are ``random``, ``expert``
 (the floor and the ceiling), ``moca``, ``moca-random-instance``, ``moca-no-obstruction`` and
-``seq2seq`` (trained policies, which need a ``--checkpoint``). An agent not registered anywhere can
+``seq2seq`` (trained policies, which need a ``--checkpoint``), and ``moca-oracle-masks`` and
+``seq2seq-oracle-masks`` (the same policies with ground-truth instance masks, see
+:class:`Observation`). An agent not registered anywhere can
 be named as ``package.module:factory``. A factory is called as ``factory(seed=..., data=...)``,
 plus ``checkpoint=...`` when one is given.
 """
@@ -49,13 +51,31 @@ class EpisodeStart:
 
 @dataclass(frozen=True)
 class Observation:
-    """One step's view: the RGB frame (H, W, 3 uint8), the step count, and the last action's outcome."""
+    """One step's view: the RGB frame (H, W, 3 uint8), the step count, and the last action's outcome.
+
+    ``instances`` and ``instance_classes`` are a ground-truth view that an ALFRED agent does not
+    get: they are filled only for an agent that declares ``wants_ground_truth = True`` (a class or
+    instance attribute, see :func:`wants_ground_truth`), such as the oracle-perception agents that
+    separate a policy's errors from its perception's, and are ``None`` for every other agent, which
+    then pays nothing for them. ``instances`` is the frame's instance segmentation (H, W int32,
+    read-only): −1 where no object is seen (walls, floor, nothing), else an index into the scene's
+    objects; ``instance_classes[k]`` is the ALFRED class name of object ``k`` (a sliced piece's is
+    its sliced class, e.g. ``AppleSliced``, as :data:`~moca_sim.data.datasets.CLASS_VOCAB` names it).
+    """
 
     rgb: np.ndarray
     step: int
     last_action: str | None = None
     last_action_success: bool = True
     error_message: str = ""
+    instances: np.ndarray | None = None
+    instance_classes: tuple[str, ...] | None = None
+
+
+def wants_ground_truth(agent: object) -> bool:
+    """Whether ``agent`` asks for the ground-truth view of :class:`Observation` (its attribute
+    ``wants_ground_truth`` is true; an agent without it gets none)."""
+    return bool(getattr(agent, "wants_ground_truth", False))
 
 
 @dataclass(frozen=True)

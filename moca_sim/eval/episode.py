@@ -3,7 +3,9 @@
 :func:`run_episode` resets the simulator where the trial's expert started, tells the agent the
 goal and the instructions, and steps it: at most ``MAX_STEPS`` actions, at most ``MAX_FAILS``
 failed ones, ``Stop`` ends it (ALFRED's ``eval_task.py``: ``Stop`` is not a step). An unknown
-action or a malformed mask is a failed step with a message, never a crash of the run. The
+action or a malformed mask is a failed step with a message, never a crash of the run. An agent
+that declares ``wants_ground_truth`` gets each frame's instance segmentation and object classes in
+its observations (:func:`ground_truth`); no other agent pays for rendering them. The
 record it returns says what happened step by step and how many of the task's goal conditions
 hold at the end (:func:`moca_sim.tasks.goals.goal_conditions`, the one definition).
 
@@ -25,7 +27,7 @@ from moca_sim.data.alfred_format import HighAction, LowAction, Trajectory, read_
 from moca_sim.sim.rle import encode_mask
 from moca_sim.data.trajectory import load_episode
 from moca_sim.errors import InvalidValueError, MocaSimError
-from moca_sim.eval.agent import Agent, AgentAction, EpisodeStart, Observation
+from moca_sim.eval.agent import Agent, AgentAction, EpisodeStart, Observation, wants_ground_truth
 from moca_sim.expert.navigation import shortest_actions
 from moca_sim.sim.actions import INTERACTION, STOP, canonical_action
 from moca_sim.sim.agent import AgentPose
@@ -172,9 +174,10 @@ class _Stepper:
     end: str = ""
 
     def observation(self, last: dict | None) -> Observation:
+        truth = ground_truth(self.sim) if wants_ground_truth(self.agent) else {}
         if last is None:
-            return Observation(self.sim.rgb(), len(self.actions))
-        return Observation(self.sim.rgb(), len(self.actions), last["action"], last["success"], last["error"])
+            return Observation(self.sim.rgb(), len(self.actions), **truth)
+        return Observation(self.sim.rgb(), len(self.actions), last["action"], last["success"], last["error"], **truth)
 
     def step(self) -> dict | None:
         """One agent action (None once the episode has ended: Stop or a limit)."""
@@ -234,6 +237,15 @@ class _Stepper:
                 "pose": pose_record(ev.pose)}
 
 
+def ground_truth(sim: Simulator) -> dict:
+    """The ground-truth fields of an :class:`Observation` of the current state, for an agent that
+    wants them: the instance segmentation (a read-only view of the simulator's, which its mask rule
+    reuses on the same state) and the class of each of the scene's objects (:func:`class_of`)."""
+    instances = sim.instance_segmentation().view()
+    instances.flags.writeable = False
+    return {"instances": instances, "instance_classes": tuple(class_of(o) for o in sim.built.object_ids)}
+
+
 def pose_record(pose: AgentPose) -> list[int]:
     """A pose as episode records write it: [i, j, rotation, horizon]."""
     return [pose.cell[0], pose.cell[1], pose.rotation, pose.horizon]
@@ -268,17 +280,19 @@ def replay_expert(sim: Simulator, trial: EvalTrial, upto: int, agent: Agent | No
     """Reset and replay the expert's actions of the subgoals before ``upto``; the number replayed.
 
     An agent with an ``observe_expert(observation, action)`` method sees each frame and the
-    expert's action on it, as ALFRED's subgoal evaluation feeds the expert's trajectory in.
+    expert's action on it, as ALFRED's subgoal evaluation feeds the expert's trajectory in (with
+    the ground-truth view if the agent wants it, as in :func:`run_episode`).
     """
     sim.reset(trial.episode.spec, pose=trial.start)
     watch = getattr(agent, "observe_expert", None)
+    truth = wants_ground_truth(agent)
     done = 0
     for k, low in enumerate(trial.expert_actions):
         if low.high_idx >= upto:
             break
         mask = low.mask(trial.frame_size)
         if watch is not None:
-            watch(Observation(sim.rgb(), k), AgentAction(low.action, mask))
+            watch(Observation(sim.rgb(), k, **(ground_truth(sim) if truth else {})), AgentAction(low.action, mask))
         ev = sim.step(low.action, mask=mask)
         if not ev.last_action_success:
             raise MocaSimError(f"{trial.rel}: expert step {k} {low.action} failed on replay: {ev.error_message}")

@@ -18,8 +18,10 @@ from collections import deque
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from itertools import pairwise
-from numbers import Integral
+from numbers import Integral, Real
 from typing import TYPE_CHECKING, TypedDict
+
+from moca_sim.errors import InvalidValueError
 
 if TYPE_CHECKING:
     from moca_sim.scene.navgrid import NavGrid
@@ -30,6 +32,32 @@ Cell = tuple[int, int]
 def path_weight(expert_length: int, steps: int) -> float:
     """ALFRED's path-length weight ``min(1, L*/t)`` (``t`` taken as at least 1)."""
     return min(1.0, expert_length / max(steps, 1))
+
+
+def wilson_interval(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """The Wilson score interval of a success rate of ``successes`` out of ``n`` (95 % for ``z`` = 1.96).
+
+    With p = successes / n it is ``(p + z²/2n ± z·sqrt(p(1−p)/n + z²/4n²)) / (1 + z²/n)``, clipped to
+    [0, 1] (exactly 0 at 0 successes, 1 at n); unlike p ± z·sqrt(p(1−p)/n) it is not empty at 0 or n
+    successes (0/100 gives (0, 0.037)). ``n`` = 0 has no interval and raises :class:`InvalidValueError`,
+    as do counts that are not integers, ``successes`` outside 0..n and ``z`` ≤ 0; each message names
+    the bad value.
+    """
+    for name, value in (("successes", successes), ("n", n)):
+        if isinstance(value, bool) or not isinstance(value, Integral):
+            raise InvalidValueError(f"{name} must be an integer, got {value!r}")
+    if n < 1:
+        raise InvalidValueError(f"n must be at least 1 (no episodes have no interval), got {n}")
+    if not 0 <= successes <= n:
+        raise InvalidValueError(f"successes must be between 0 and n={n}, got {successes}")
+    if isinstance(z, bool) or not isinstance(z, Real) or not (math.isfinite(z) and z > 0):
+        raise InvalidValueError(f"z must be a positive number, got {z!r}")
+    p, z2 = successes / n, z * z
+    centre = (p + z2 / (2 * n)) / (1 + z2 / n)
+    half = z / (1 + z2 / n) * math.sqrt(p * (1 - p) / n + z2 / (4 * n * n))
+    low = 0.0 if successes == 0 else max(0.0, centre - half)  # exact at the ends, where rounding
+    high = 1.0 if successes == n else min(1.0, centre + half)  # would leave 1e-17 off
+    return low, high
 
 
 def _weighted_rate(values: Sequence[float], lengths: Sequence[int]) -> float:
@@ -99,9 +127,11 @@ class EpisodeScore:
 
 def _episode_rates(scores: Sequence[EpisodeScore]) -> dict:
     lengths = [s.expert_length for s in scores]
+    successes = sum(s.success for s in scores)
     return {
         "episodes": len(scores),
-        "success_rate": sum(s.success for s in scores) / len(scores),
+        "success_rate": successes / len(scores),
+        "success_rate_ci": list(wilson_interval(successes, len(scores))),
         "goal_condition_rate": sum(s.goal_satisfied for s in scores) / sum(s.goal_total for s in scores),
         "plw_success_rate": _weighted_rate([s.plw_success for s in scores], lengths),
         "plw_goal_condition_rate": _weighted_rate([s.plw_goal_condition for s in scores], lengths),
@@ -111,9 +141,11 @@ def _episode_rates(scores: Sequence[EpisodeScore]) -> dict:
 def summarize(scores: Sequence[EpisodeScore]) -> dict:
     """A split's metrics as ALFRED's leaderboard computes them, overall and per task type.
 
-    ``success_rate`` = mean success; ``goal_condition_rate`` = Σ satisfied / Σ total (pooled, not a
-    mean of ratios); ``plw_success_rate`` = Σ s·L* / Σ L*; ``plw_goal_condition_rate`` = Σ gc·L* / Σ L*;
-    ``episodes``; and ``per_task_type`` mapping each task type (sorted) to the same rates.
+    ``success_rate`` = mean success, with ``success_rate_ci`` its Wilson 95 % interval ``[low, high]``
+    (:func:`wilson_interval`; a list, as JSON gives it back; the other rates have none);
+    ``goal_condition_rate`` = Σ satisfied / Σ total (pooled, not a mean of ratios); ``plw_success_rate``
+    = Σ s·L* / Σ L*; ``plw_goal_condition_rate`` = Σ gc·L* / Σ L*; ``episodes``; and ``per_task_type``
+    mapping each task type (sorted) to the same rates.
     """
     if not scores:
         raise ValueError("summarize needs at least one episode score")

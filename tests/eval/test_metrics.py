@@ -15,7 +15,9 @@ from moca_sim.eval.metrics import (
     summarize,
     summarize_navigation,
     summarize_subgoals,
+    wilson_interval,
 )
+from moca_sim.errors import InvalidValueError
 from moca_sim.scene.navgrid import NavGrid
 
 SIMPLE, HEAT = "pick_and_place_simple", "pick_heat_then_place_in_recep"
@@ -72,6 +74,10 @@ def test_summarize_per_task_type():
     assert list(out["per_task_type"]) == [SIMPLE, HEAT]  # sorted
     simple, heat = out["per_task_type"][SIMPLE], out["per_task_type"][HEAT]
     assert "per_task_type" not in simple
+    # each rate's Wilson interval (SR only): simple 1 of 2, heat 0 of 1, all 1 of 3
+    assert simple.pop("success_rate_ci") == pytest.approx([0.094529, 0.905471], abs=1e-6)
+    assert heat.pop("success_rate_ci") == pytest.approx([0.0, 0.793457], abs=1e-6)
+    assert out["success_rate_ci"] == list(wilson_interval(1, 3))
     # simple = A, C: SR 1/2, GC (1 + 0)/(1 + 1), PLW SR = PLW GC = (0.5·10 + 0·20) / 30 = 1/6
     assert simple == pytest.approx(
         {
@@ -97,6 +103,62 @@ def test_summarize_per_task_type():
     assert out["goal_condition_rate"] == pytest.approx(3 / 5)
     assert out["plw_success_rate"] == pytest.approx(5 / 60)
     assert out["plw_goal_condition_rate"] == pytest.approx(25 / 60)
+
+
+# Worked by hand (z = 1.96, z² = 3.8416): with p = k/n, centre = (p + z²/2n) / (1 + z²/n) and
+# half width = z / (1 + z²/n) · sqrt(p(1−p)/n + z²/4n²).
+#   0/100:  centre = half = 0.019208 / 1.038416 = 0.018498          -> (0, 0.036995)
+#  50/100:  centre 0.5, half = 1.887490 · sqrt(0.00259604) = 0.096170 -> (0.403830, 0.596170)
+#  10/100:  centre = 0.119208 / 1.038416 = 0.114798,
+#           half = 1.887490 · sqrt(0.0009 + 0.00009604) = 0.059569    -> (0.055229, 0.174367)
+#   1/1:    (2.9208 ± 1.96 · 0.98) / 4.8416                           -> (1 / 4.8416, 1) = (0.206543, 1)
+WILSON = [
+    (0, 100, (0.0, 0.036995)),
+    (10, 100, (0.055229, 0.174367)),
+    (12, 100, (0.069993, 0.198123)),
+    (50, 100, (0.403830, 0.596170)),
+    (100, 100, (0.963005, 1.0)),
+    (3, 10, (0.107789, 0.603227)),
+    (1, 1, (0.206543, 1.0)),
+    (0, 1, (0.0, 0.793457)),
+]
+
+
+@pytest.mark.parametrize(("successes", "n", "expected"), WILSON)
+def test_wilson_interval_matches_hand_computed_values(successes, n, expected):
+    low, high = wilson_interval(successes, n)
+    assert (low, high) == pytest.approx(expected, abs=1e-4)
+    assert (low, high) == pytest.approx(expected, abs=1e-6)  # the hand values are rounded to 6 places
+    assert 0.0 <= low <= successes / n <= high <= 1.0
+
+
+def test_wilson_interval_is_exact_at_the_ends_and_symmetric():
+    assert wilson_interval(0, 100)[0] == 0.0 and wilson_interval(100, 100)[1] == 1.0
+    for k in range(11):
+        low, high = wilson_interval(k, 10)
+        mirror_low, mirror_high = wilson_interval(10 - k, 10)
+        assert low == pytest.approx(1 - mirror_high) and high == pytest.approx(1 - mirror_low)
+    # wider at a higher confidence, narrower with more episodes
+    assert wilson_interval(10, 100, z=2.576)[0] < wilson_interval(10, 100)[0]
+    width = [hi - lo for lo, hi in (wilson_interval(10, 100), wilson_interval(100, 1000))]
+    assert width[1] < width[0] / 2
+
+
+@pytest.mark.parametrize(
+    ("successes", "n", "z", "named"),
+    [(5, 4, 1.96, "5"), (-1, 4, 1.96, "-1"), (0, 0, 1.96, "n must be at least 1"), (1, -3, 1.96, "-3"),
+     (1.5, 4, 1.96, "1.5"), (1, 4.0, 1.96, "4.0"), (1, 4, 0.0, "z"), (1, 4, float("nan"), "nan")],
+)
+def test_wilson_interval_refuses_bad_input(successes, n, z, named):
+    with pytest.raises(InvalidValueError, match=named):
+        wilson_interval(successes, n, z)
+
+
+def test_summary_interval_survives_json():
+    out = summarize([A, B, C])
+    assert out["success_rate_ci"] == pytest.approx([0.061490, 0.792345], abs=1e-6)
+    assert json.loads(json.dumps(out)) == out  # a list, so a summary read back equals the one written
+    assert "goal_condition_rate_ci" not in out
 
 
 def test_from_record_reads_jsonl_lines():

@@ -10,7 +10,8 @@ from agents.maskgen.train import CPU, train_maskgen
 from moca_sim.data.generate import GenerationOptions, generate_dataset
 
 #: A maskgen small enough to train in seconds: width 0.25 at 64×64 (2×2 features), three steps.
-TINY_MASKGEN = replace(CPU, image_size=64, width=0.25, batch_size=4, max_steps=3, eval_splits=())
+TINY_MASKGEN = replace(CPU, image_size=64, width=0.25, batch_size=4, max_steps=3, eval_splits=(), sources=("trials",),
+                       trial_frame_every=1)
 
 
 @pytest.fixture(scope="session")

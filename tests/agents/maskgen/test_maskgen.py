@@ -23,7 +23,8 @@ from moca_sim.data.generate import GenerationOptions, generate_dataset
 from moca_sim.errors import InvalidValueError
 
 #: A tiny model and run: width 0.25 at 64×64, a handful of steps.
-TINY = replace(CPU, image_size=64, width=0.25, batch_size=4, eval_max_frames=4)
+TINY = replace(CPU, image_size=64, width=0.25, batch_size=4, eval_max_frames=4, sources=("trials",),
+               trial_frame_every=1, epochs=1)
 
 
 @pytest.fixture(scope="module")
@@ -43,6 +44,7 @@ def test_resnet18_matches_torchvision_trunk():
     assert net.encode(torch.zeros(2, 3, 224, 224)).shape == (2, 512, 7, 7)
     stages = net.forward_features(torch.zeros(1, 3, 64, 64))
     assert {k: v.shape[1:] for k, v in stages.items()} == {
+        "C1": (64, 32, 32),
         "C2": (64, 16, 16),
         "C3": (128, 8, 8),
         "C4": (256, 4, 4),
@@ -132,6 +134,7 @@ def test_train_checkpoints_resumes_exactly_and_evaluates(dataset, tmp_path):
     assert [int(r["step"]) for r in rows] == [1, 2, 3] and list(rows[0]) == [
         "step",
         "epoch",
+        "lr",
         "loss",
         "class_loss",
         "boundary_loss",
