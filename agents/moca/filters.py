@@ -31,15 +31,21 @@ class LanguageAttention(nn.Module):
         self.key = nn.Linear(enc_dim, attn_dim)
         self.query = nn.Linear(query_dim, attn_dim)
 
+    def keys(self, enc: torch.Tensor) -> torch.Tensor:
+        """The keys (B, T, attn_dim) of encoder outputs ``enc`` (B, T, enc_dim): they do not depend on the
+        query, so a decoder computes them once per episode and passes them to every step."""
+        return F.relu(self.key(enc))
+
     def forward(
-        self, enc: torch.Tensor, query: torch.Tensor, mask: torch.Tensor | None = None
+        self, enc: torch.Tensor, query: torch.Tensor, mask: torch.Tensor | None = None,
+        keys: torch.Tensor | None = None,
     ) -> tuple[torch.Tensor, torch.Tensor]:
         """Attended language (B, enc_dim) and attention weights (B, T).
 
         ``enc`` is (B, T, enc_dim), ``query`` (B, query_dim), ``mask`` (B, T) bool, True at real
-        tokens (None: all real).
+        tokens (None: all real); ``keys`` are :meth:`keys` of ``enc`` (None: computed here).
         """
-        keys = F.relu(self.key(enc))
+        keys = self.keys(enc) if keys is None else keys
         q = F.relu(self.query(query))
         scores = torch.einsum("btd,bd->bt", keys, q) / math.sqrt(keys.shape[-1])
         if mask is not None:
@@ -64,9 +70,14 @@ class DynamicFilters(nn.Module):
         self.generators = nn.ModuleList(nn.Linear(lang_dim, channels) for _ in range(num_filters))
         self.scaled = scaled
 
+    def fused(self) -> tuple[torch.Tensor, torch.Tensor]:
+        """The k generators as one linear map: weight (k·channels, lang_dim) and bias (k·channels),
+        generator i's rows at [i·channels, (i + 1)·channels)."""
+        return (torch.cat([g.weight for g in self.generators]), torch.cat([g.bias for g in self.generators]))
+
     def filters(self, lang: torch.Tensor) -> torch.Tensor:
         """The unit-norm filters (B, k, channels) for attended language ``lang`` (B, lang_dim)."""
-        w = torch.stack([torch.tanh(g(lang)) for g in self.generators], dim=1)
+        w = torch.tanh(F.linear(lang, *self.fused())).unflatten(-1, (len(self.generators), -1))
         return F.normalize(w, p=2, dim=-1)
 
     def forward(self, lang: torch.Tensor, visual: torch.Tensor) -> torch.Tensor:

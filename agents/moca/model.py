@@ -51,13 +51,15 @@ A batch is a dict of tensors over B episodes of up to T steps (T_b = ``lengths[b
 
 from __future__ import annotations
 
+import math
+import weakref
 from dataclasses import dataclass
 from typing import NamedTuple
 
 import torch
 import torch.nn.functional as F
 from torch import nn
-from torch.nn.utils.rnn import pack_padded_sequence, pad_packed_sequence, pad_sequence
+from torch.nn.utils.rnn import pack_padded_sequence, pad_packed_sequence
 
 from agents.moca.filters import DynamicFilters, LanguageAttention
 from agents.moca.loss import LossWeights, moca_loss
@@ -91,8 +93,10 @@ def previous_actions(actions: torch.Tensor, start_action: int = START_ACTION) ->
 
 def concat_tokens(first: torch.Tensor, second: torch.Tensor) -> torch.Tensor:
     """Per row, the real (non-zero) tokens of ``first`` then those of ``second``, zero-padded: (B, L')."""
-    rows = [torch.cat([f[f != 0], s[s != 0]]) for f, s in zip(first, second)]
-    return pad_sequence(rows, batch_first=True)
+    tokens = torch.cat([first, second], dim=1)
+    # a stable sort on "is padding" moves each row's real tokens to the front, in their order
+    order = torch.sort((tokens == 0).to(torch.uint8), dim=1, stable=True).indices
+    return tokens.gather(1, order)[:, : int((tokens != 0).sum(1).max())]
 
 
 class Encoded(NamedTuple):
@@ -113,11 +117,35 @@ class LanguageEncoder(nn.Module):
         self.scorer = nn.Linear(2 * hidden, 1)
 
     def forward(self, words: torch.Tensor, mask: torch.Tensor) -> Encoded:
-        """Encode embedded ``words`` (B, L, word_dim) whose real positions are ``mask`` (B, L), left-aligned."""
-        packed = pack_padded_sequence(words, mask.sum(1).cpu(), batch_first=True, enforce_sorted=False)
-        outputs, _ = pad_packed_sequence(self.lstm(packed)[0], batch_first=True, total_length=words.shape[1])
+        """Encode embedded ``words`` (B, L, word_dim) whose real positions are ``mask`` (B, L), left-aligned.
+
+        Each row's outputs are the bi-LSTM's over its real words alone, 0 at padding. Off the CPU this
+        packs the rows; on the CPU, whose packed LSTM's backward costs a full-size addition per word,
+        it runs each direction over the padded rows instead, the reverse one on each row's real words
+        reversed in place: the same outputs, the padding coming after every real word either way.
+        """
+        if not words.is_cpu:
+            packed = pack_padded_sequence(words, mask.sum(1).cpu(), batch_first=True, enforce_sorted=False)
+            outputs, _ = pad_packed_sequence(self.lstm(packed)[0], batch_first=True, total_length=words.shape[1])
+        else:
+            lengths = mask.sum(1, keepdim=True)
+            positions = torch.arange(words.shape[1], device=words.device)
+            real = positions < lengths
+            flip = torch.where(real, lengths - 1 - positions, positions)[..., None]
+            forward = self._direction(words, "")
+            backward = self._direction(words.gather(1, flip.expand_as(words)), "_reverse")
+            backward = backward.gather(1, flip.expand_as(backward))
+            outputs = torch.cat([forward, backward], dim=-1).masked_fill(~real[..., None], 0)
         weights = self.scorer(outputs).squeeze(-1).masked_fill(~mask, float("-inf")).softmax(dim=1)
         return Encoded(outputs, mask, torch.einsum("bl,ble->be", weights, outputs))
+
+    def _direction(self, words: torch.Tensor, suffix: str) -> torch.Tensor:
+        """The outputs (B, L, hidden) of one direction of ``lstm`` (its parameters ending ``suffix``) run
+        forwards over ``words`` (B, L, word_dim) from a zero state."""
+        lstm = self.lstm
+        params = [getattr(lstm, f"{name}_l0{suffix}") for name in ("weight_ih", "weight_hh", "bias_ih", "bias_hh")]
+        zeros = words.new_zeros((1, words.shape[0], lstm.hidden_size))
+        return torch.lstm(words, (zeros, zeros), params, True, 1, 0.0, self.training, False, True)[0]
 
 
 class MaskDecoder(nn.Module):
@@ -181,12 +209,13 @@ def imitation_loss(outputs: dict, batch: dict, weights: LossWeights = WEIGHTS) -
 
 
 def unroll(model: nn.Module, batch: dict, mask_steps: torch.Tensor | None = None) -> dict[str, torch.Tensor]:
-    """Teacher-forced outputs over a batch's T steps: ``model.start``, then ``model.step`` on each
-    step's features and ``prev_actions``; every output stacked along time (dim 1).
+    """Teacher-forced outputs over a batch's T steps, one step at a time: ``model.start``, then
+    ``model.step`` on each step's features and ``prev_actions``; every output stacked along time (dim 1).
 
-    A mask decoder runs once, batched, after the unrolling: at every step, or only where
-    ``mask_steps`` (B, T) bool is True (``mask_logits`` is 0 elsewhere), which is all a loss reads
-    and a fraction of the cost.
+    The models' ``forward`` computes the same outputs (and draws the same dropout) with the work
+    that does not depend on the recurrent state batched over time; this is the reference it is
+    tested against, and what inference does step by step. A mask decoder runs once, batched, after
+    the unrolling, as in :func:`decode_masks`.
     """
     state = model.start(batch["goal"], batch["instructions"])
     steps = []
@@ -195,15 +224,146 @@ def unroll(model: nn.Module, batch: dict, mask_steps: torch.Tensor | None = None
         steps.append(out)
     outputs = {key: torch.stack([out[key] for out in steps], dim=1) for key in steps[0]}
     if "mask_input" in outputs:
-        inputs = outputs.pop("mask_input")
-        if mask_steps is None:
-            outputs["mask_logits"] = model.mask_head(inputs.flatten(0, 1)).unflatten(0, inputs.shape[:2])
-        else:
-            picked = model.mask_head(inputs[mask_steps])
-            logits = picked.new_zeros((*inputs.shape[:2], *picked.shape[1:]))
-            logits[mask_steps] = picked
-            outputs["mask_logits"] = logits
+        outputs["mask_logits"] = decode_masks(model.mask_head, outputs.pop("mask_input"), mask_steps)
     return outputs
+
+
+def decode_masks(head: nn.Module, inputs: torch.Tensor, mask_steps: torch.Tensor | None) -> torch.Tensor:
+    """Mask logits (B, T, 1, h, w) of the mask decoder ``head`` on its inputs (B, T, D): at every step, or
+    only where ``mask_steps`` (B, T) bool is True (0 elsewhere), which is all a loss reads and a fraction
+    of the cost."""
+    if mask_steps is None:
+        return head(inputs.flatten(0, 1)).unflatten(0, inputs.shape[:2])
+    picked = head(inputs[mask_steps])
+    logits = picked.new_zeros((*inputs.shape[:2], *picked.shape[1:]))
+    logits[mask_steps] = picked
+    return logits
+
+
+def dropout_noise(draws: list[tuple[nn.Dropout, tuple[int, ...]]], steps: int,
+                  like: torch.Tensor) -> list[torch.Tensor | None]:
+    """For each (dropout, shape) of ``draws``, the noise (steps, *shape) that the dropout multiplies a
+    tensor of that shape with at each of ``steps`` time steps (0 or 1 / (1 − p)), or None where it is
+    off (eval mode, p = 0).
+
+    The noise is drawn from the global generator in the order a step-by-step unrolling draws it:
+    step t's draws in the order given, then step t + 1's. Dropout is ``input × noise``, so a batched
+    forward that multiplies by these drops exactly what :func:`unroll` drops for the same seed.
+    """
+    on = [dropout.training and dropout.p > 0 for dropout, _ in draws]
+    drawn: list[list[torch.Tensor]] = [[] for _ in draws]
+    if any(on):
+        ones = [like.new_ones(shape) for _, shape in draws]
+        for _ in range(steps):
+            for k, (dropout, _) in enumerate(draws):
+                if on[k]:
+                    drawn[k].append(dropout(ones[k]))
+    return [torch.stack(noise) if on[k] else None for k, noise in enumerate(drawn)]
+
+
+def lstm_update(gates: torch.Tensor, c: torch.Tensor) -> State:
+    """:class:`torch.nn.LSTMCell`'s update from its summed gate pre-activations ``gates`` (..., 4H), in
+    PyTorch's order (input, forget, cell, output), and the previous cell state ``c`` (..., H): (h, c)."""
+    size = c.shape[-1]
+    i, f, _, o = gates.sigmoid().chunk(4, dim=-1)
+    c = f * c + i * gates[..., 2 * size:3 * size].tanh()
+    return o * c.tanh(), c
+
+
+class StepProduct:
+    """``x_t @ operand`` at every step t of a recurrence, ``operand``'s gradient summed over the steps in one product.
+
+    Autograd would compute ``x_tᵀ · g_t`` for ``operand`` at each step, a (B × in) by (B × out) product
+    with B rows, and add it to the sum so far: a full-size addition per step. Here each step's
+    backward only records g_t (returning x_t's gradient ``g_t · operandᵀ`` at once, which the
+    recurrence needs); once every step's backward has run, ``operand``'s gradient is ``Xᵀ · G`` over
+    all the steps' rows at once. Same mathematics; only the order of a sum differs. Outside autograd
+    (no grad, or an operand that needs none) it is a plain product.
+
+    ``operand`` is (in, out) or (N, in, out) and each ``x_t`` (..., m, in) with the same leading shape.
+    """
+
+    def __init__(self, operand: torch.Tensor):
+        self.tracked = torch.is_grad_enabled() and operand.requires_grad
+        self.inputs: list[torch.Tensor] = []
+        self.grads: list[torch.Tensor | None] = []
+        self.value, self.transposed = operand.detach(), None
+        # the steps' backward holds this object; the operand's, a weak reference (no cycle through the graph)
+        self.operand = _SharedOperand.apply(operand, weakref.ref(self)) if self.tracked else operand
+
+    def __call__(self, x: torch.Tensor, bias: torch.Tensor | None = None) -> torch.Tensor:
+        """``x @ operand``, plus ``bias`` (broadcast to the product's shape) if given."""
+        if self.tracked:
+            return _StepProduct.apply(x, self.operand, self, bias)
+        return _product(x, self.operand, bias)
+
+    def gradient(self) -> torch.Tensor | None:
+        """The operand's gradient, Σ_t x_tᵀ · g_t over the steps whose backward ran (then forgotten)."""
+        pairs = [(x, g) for x, g in zip(self.inputs, self.grads) if g is not None]
+        self.grads = [None] * len(self.inputs)
+        if not pairs:
+            return None
+        xs, gs = zip(*pairs)
+        return torch.matmul(torch.cat(xs, dim=-2).transpose(-1, -2), torch.cat(gs, dim=-2))
+
+
+class _SharedOperand(torch.autograd.Function):
+    """Identity on a :class:`StepProduct`'s operand; its backward, which autograd runs after that of
+    every step reading the operand, returns the summed gradient."""
+
+    @staticmethod
+    def forward(ctx, operand: torch.Tensor, owner: weakref.ref) -> torch.Tensor:
+        ctx.owner = owner
+        return operand.view_as(operand)
+
+    @staticmethod
+    def backward(ctx, grad: torch.Tensor):
+        owner = ctx.owner()
+        return (None if owner is None else owner.gradient()), None
+
+
+class _StepProduct(torch.autograd.Function):
+    """One step's ``x @ operand``: x's gradient now, the operand's recorded for :class:`_SharedOperand`."""
+
+    @staticmethod
+    def forward(ctx, x: torch.Tensor, operand: torch.Tensor, owner: StepProduct,
+                bias: torch.Tensor | None) -> torch.Tensor:
+        ctx.owner, ctx.index = owner, len(owner.inputs)
+        ctx.bias_shape = None if bias is None else bias.shape
+        owner.inputs.append(x.detach())
+        owner.grads.append(None)
+        return _product(x, operand, bias)
+
+    @staticmethod
+    def backward(ctx, grad: torch.Tensor):
+        owner = ctx.owner
+        owner.grads[ctx.index] = grad
+        grad_x = grad_bias = None
+        if ctx.needs_input_grad[0]:
+            if owner.transposed is None:
+                owner.transposed = owner.value.transpose(-1, -2).contiguous()
+            grad_x = torch.matmul(grad, owner.transposed)
+        if ctx.needs_input_grad[3]:
+            grad_bias = grad.sum_to_size(ctx.bias_shape)
+        return grad_x, None, None, grad_bias
+
+
+def _product(x: torch.Tensor, operand: torch.Tensor, bias: torch.Tensor | None) -> torch.Tensor:
+    """``x @ operand (+ bias)``, in one call where the shapes allow it."""
+    if bias is None:
+        return torch.matmul(x, operand)
+    if x.dim() == operand.dim() == 3:
+        return torch.baddbmm(bias, x, operand)
+    if x.dim() == operand.dim() == 2:
+        return torch.addmm(bias, x, operand)
+    return torch.matmul(x, operand) + bias
+
+
+def padded_to(x: torch.Tensor, length: int) -> torch.Tensor:
+    """``x`` (B, L, ...) zero-padded (False for bool) along dim 1 to ``length``."""
+    if x.shape[1] == length:
+        return x
+    return torch.cat([x, x.new_zeros((x.shape[0], length - x.shape[1], *x.shape[2:]))], dim=1)
 
 
 @dataclass(frozen=True)
@@ -257,9 +417,11 @@ class _Stream(nn.Module):
         self.cell = nn.LSTMCell(self.input_dim, enc)
         self.dropout = nn.Dropout(c.dropout)
 
-    def forward(self, language: Encoded, visual: torch.Tensor, action: torch.Tensor, state: State):
-        """[h_t; input_t] (B, 2·hidden + input_dim) and the new (h_t, c_t)."""
-        lang, _ = self.attention(language.outputs, state[0], language.mask)
+    def forward(self, language: Encoded, visual: torch.Tensor, action: torch.Tensor, state: State,
+                keys: torch.Tensor | None = None):
+        """[h_t; input_t] (B, 2·hidden + input_dim) and the new (h_t, c_t); ``keys`` are the attention's
+        keys of ``language`` (None: computed here)."""
+        lang, _ = self.attention(language.outputs, state[0], language.mask, keys)
         inp = torch.cat([self.visual(lang, visual), lang, action], dim=1)
         h, c = (self.dropout(s) for s in self.cell(inp, state))
         return torch.cat([h, inp], dim=1), (h, c)
@@ -267,10 +429,12 @@ class _Stream(nn.Module):
 
 @dataclass
 class MocaState:
-    """What :meth:`Moca.step` carries from step to step: each stream's encoded language and (h, c)."""
+    """What :meth:`Moca.step` carries from step to step: each stream's encoded language and (h, c), and
+    its attention keys of the language (None: recomputed at each step)."""
 
     language: list[Encoded]
     lstm: list[State]
+    keys: list[torch.Tensor] | None = None
 
 
 class Moca(nn.Module):
@@ -307,7 +471,8 @@ class Moca(nn.Module):
         """Encode an episode's language once: ``goal`` (B, L) and ``instructions`` (B, M), 0-padded."""
         texts = (goal, instructions) if self.config.decoupled else (concat_tokens(goal, instructions),)
         language = [encoder(self.words(tokens), tokens != 0) for encoder, tokens in zip(self.encoders, texts)]
-        return MocaState(language, [(enc.summary, torch.zeros_like(enc.summary)) for enc in language])
+        return MocaState(language, [(enc.summary, torch.zeros_like(enc.summary)) for enc in language],
+                         [stream.attention.keys(enc.outputs) for stream, enc in zip(self.streams, language)])
 
     def step(self, state: MocaState, features: torch.Tensor, prev_action: torch.Tensor,
              decode_mask: bool = True) -> tuple[dict, MocaState]:
@@ -315,8 +480,9 @@ class Moca(nn.Module):
         (:data:`START_ACTION` at the first step), and the next state. With a mask decoder and
         ``decode_mask=False`` the output has the decoder's input ``mask_input`` instead of ``mask_logits``."""
         visual, action = self.dropout(features), self.actions(prev_action)
-        conts, lstm = zip(*(stream(language, visual, action, s)
-                            for stream, language, s in zip(self.streams, state.language, state.lstm)))
+        keys = state.keys or [None] * len(self.streams)
+        conts, lstm = zip(*(stream(language, visual, action, s, k)
+                            for stream, language, s, k in zip(self.streams, state.language, state.lstm, keys)))
         perception, policy = conts[0], conts[-1]
         out = {
             "action_logits": self.action_head(policy),
@@ -329,11 +495,104 @@ class Moca(nn.Module):
             out["mask_logits" if decode_mask else "mask_input"] = (
                 self.mask_head(perception) if decode_mask else perception
             )
-        return out, MocaState(state.language, list(lstm))
+        return out, MocaState(state.language, list(lstm), state.keys)
 
     def forward(self, batch: dict, mask_steps: torch.Tensor | None = None) -> dict[str, torch.Tensor]:
-        """Teacher-forced outputs over the batch (module docstring): each (B, T, ...); masks as :func:`unroll`."""
-        return unroll(self, batch, mask_steps)
+        """Teacher-forced outputs over the batch (module docstring): each (B, T, ...); masks as :func:`decode_masks`.
+
+        The same outputs as :func:`unroll` (:meth:`step` at each time step, the same dropout drawn),
+        with only what depends on the decoder states left in the loop over time, the streams side
+        by side in batched products: the attention keys once per episode; the input dropout, the
+        actions' share of the LSTM gates (without dynamic filters, the visual features' too) and
+        every head batched over time; the mask decoder at ``mask_steps`` only; the gradients of what
+        every step reads (weights, encoder outputs, keys) summed in one product (:class:`StepProduct`).
+        """
+        c = self.config
+        features = batch["features"]
+        n, steps = features.shape[:2]
+        size, n_streams = 2 * c.hidden, len(self.streams)
+        streams = list(self.streams)
+        start = self.start(batch["goal"], batch["instructions"])
+        draws = [(self.dropout, (n, *features.shape[2:]))]
+        draws += [(stream.dropout, (n, size)) for stream in streams for _ in "hc"]
+        feature_noise, *state_noise = dropout_noise(draws, steps, features)
+        visual = features.transpose(0, 1)  # (T, B, C, H, W)
+        if feature_noise is not None:
+            visual = visual * feature_noise
+        state_noise = ([None] * steps, [None] * steps) if state_noise[0] is None else [
+            torch.stack(state_noise[k::2], dim=1).unbind(0) for k in (0, 1)]  # h's, c's: T × (S, B, size)
+        actions = self.actions(batch["prev_actions"])  # (B, T, word_dim)
+
+        # The streams' language side by side (S·B rows), padded to the longer text; keys pre-scaled.
+        length = max(enc.outputs.shape[1] for enc in start.language)
+        outputs = torch.cat([padded_to(enc.outputs, length) for enc in start.language])  # (S·B, L, size)
+        keys = torch.cat([padded_to(k, length) for k in start.keys]) / math.sqrt(c.attn_dim)
+        blocked = torch.cat([padded_to(enc.mask, length) for enc in start.language]).logical_not()
+        no_word = outputs.new_zeros(blocked.shape).masked_fill(blocked, float("-inf"))[:, None]  # (S·B, 1, L)
+        read = StepProduct(outputs)  # attention weights (S·B, 1, L) → attended language
+        score = StepProduct(keys.transpose(1, 2).contiguous())  # queries (S·B, 1, attn) → scores
+        query = StepProduct(torch.stack([s.attention.query.weight.t() for s in streams]))  # (S, size, attn)
+        query_b = torch.stack([s.attention.query.bias for s in streams])[:, None]
+
+        # The LSTM input [v̂; x̂; a]: the actions' share of the gates (and the biases) batched over time.
+        n_vis = c.num_filters * features.shape[-2] * features.shape[-1]
+        w_ih = [s.cell.weight_ih for s in streams]
+        bias = [s.cell.bias_ih + s.cell.bias_hh for s in streams]
+        if c.dynamic_filters:
+            pre = [F.linear(actions, w[:, n_vis + size:], b) for w, b in zip(w_ih, bias)]
+            loop_w = [torch.cat([w[:, :n_vis + size], s.cell.weight_hh], dim=1) for w, s in zip(w_ih, streams)]
+            filter_w, filter_b = zip(*(s.visual.fused() for s in streams))
+            generate = StepProduct(torch.stack([w.t() for w in filter_w]))  # (S, size, k·C)
+            filter_b = torch.stack(filter_b)[:, None]
+            scaled = visual.flatten(3)  # (T, B, C, H·W)
+            if streams[0].visual.scaled:
+                scaled = scaled / math.sqrt(features.shape[2])
+            scaled = (scaled.repeat(1, n_streams, 1, 1) if n_streams > 1 else scaled).unbind(0)  # T × (S·B, C, H·W)
+            vis = []
+        else:
+            lin = [s.visual.fc(visual.flatten(2)).transpose(0, 1) for s in streams]  # (B, T, n_vis)
+            pre = [F.linear(torch.cat([v, actions], dim=-1), torch.cat([w[:, :n_vis], w[:, n_vis + size:]], dim=1), b)
+                   for v, w, b in zip(lin, w_ih, bias)]
+            loop_w = [torch.cat([w[:, n_vis:n_vis + size], s.cell.weight_hh], dim=1) for w, s in zip(w_ih, streams)]
+        pre = torch.stack(pre).permute(2, 0, 1, 3).unbind(0)  # T × (S, B, 4·size)
+        gates = StepProduct(torch.stack([w.t() for w in loop_w]))  # (S, in, 4·size)
+
+        h = torch.stack([enc.summary for enc in start.language])  # (S, B, size)
+        cell = torch.zeros_like(h)
+        hs, langs = [], []
+        for t in range(steps):
+            q = query(h, query_b).relu().view(-1, 1, c.attn_dim)
+            weights = score(q, no_word).softmax(dim=-1)
+            lang = read(weights).view(h.shape)  # (S, B, size)
+            inputs = [lang, h]
+            if c.dynamic_filters:
+                filters = generate(lang, filter_b).tanh().view(-1, c.num_filters, features.shape[2])
+                v = torch.bmm(F.normalize(filters, p=2, dim=-1), scaled[t]).view(n_streams, n, n_vis)
+                vis.append(v)
+                inputs.insert(0, v)
+            h, cell = lstm_update(gates(torch.cat(inputs, dim=2), pre[t]), cell)
+            if state_noise[0][t] is not None:
+                h, cell = h * state_noise[0][t], cell * state_noise[1][t]
+            hs.append(h)
+            langs.append(lang)
+
+        hs, langs = torch.stack(hs, dim=2), torch.stack(langs, dim=2)  # (S, B, T, size)
+        vis = torch.stack(vis, dim=2) if c.dynamic_filters else torch.stack(lin)
+
+        def cont(k: int) -> torch.Tensor:  # stream k's [h_t; v̂_t; x̂_t; a_{t-1}] (B, T, ·), as step's
+            return torch.cat([hs[k], vis[k], langs[k], actions], dim=-1)
+
+        policy = cont(-1)
+        out = {
+            "action_logits": self.action_head(policy),
+            "subgoal": torch.sigmoid(self.subgoal_head(policy)).squeeze(-1),
+            "progress": torch.sigmoid(self.progress_head(policy)).squeeze(-1),
+        }
+        if c.object_centric:
+            out["class_logits"] = self.class_head(hs[0])
+        else:
+            out["mask_logits"] = decode_masks(self.mask_head, cont(0), mask_steps)
+        return out
 
     def loss(self, outputs: dict, batch: dict, weights: LossWeights = WEIGHTS) -> dict[str, torch.Tensor]:
         """Eq. 1 (:func:`imitation_loss`): its terms and their weighted ``total``."""

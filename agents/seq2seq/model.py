@@ -25,6 +25,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import torch
+import torch.nn.functional as F
 from torch import nn
 
 from agents.moca.loss import LossWeights
@@ -34,9 +35,12 @@ from agents.moca.model import (
     LanguageEncoder,
     MaskDecoder,
     State,
+    StepProduct,
     concat_tokens,
+    decode_masks,
+    dropout_noise,
     imitation_loss,
-    unroll,
+    lstm_update,
 )
 
 
@@ -139,8 +143,54 @@ class Seq2Seq(nn.Module):
         return out, Seq2SeqState(language, (h, c))
 
     def forward(self, batch: dict, mask_steps: torch.Tensor | None = None) -> dict[str, torch.Tensor]:
-        """Teacher-forced outputs over the batch: each (B, T, ...); masks as :func:`~agents.moca.model.unroll`."""
-        return unroll(self, batch, mask_steps)
+        """Teacher-forced outputs over the batch: each (B, T, ...); masks as :func:`~agents.moca.model.decode_masks`.
+
+        The same outputs as :func:`~agents.moca.model.unroll` (:meth:`step` at each time step, the same
+        dropout drawn), with only the attention and the LSTM in the loop over time: the visual
+        encoder, the input dropout, the frames' and actions' share of the LSTM gates and the heads
+        batched over time, the mask decoder at ``mask_steps`` only, and the gradients of what every
+        step reads summed in one product (:class:`~agents.moca.model.StepProduct`).
+        """
+        c = self.config
+        features = batch["features"]
+        n, steps = features.shape[:2]
+        size = 2 * c.hidden
+        start = self.start(batch["goal"], batch["instructions"])
+        draws = [(self.dropout, (n, *features.shape[2:])), (self.dropout, (n, size)), (self.dropout, (n, size))]
+        feature_noise, h_noise, c_noise = dropout_noise(draws, steps, features)
+        visual = features.transpose(0, 1)  # (T, B, C, H, W)
+        if feature_noise is not None:
+            visual = visual * feature_noise
+        frames = self.visual(visual.flatten(0, 1)).unflatten(0, (steps, n))  # (T, B, frame_dim)
+        actions = self.actions(batch["prev_actions"])  # (B, T, word_dim)
+        w_ih, split = self.cell.weight_ih, c.frame_dim + size
+        pre = F.linear(torch.cat([frames, actions.transpose(0, 1)], dim=-1),
+                       torch.cat([w_ih[:, :c.frame_dim], w_ih[:, split:]], dim=1),
+                       self.cell.bias_ih + self.cell.bias_hh).unbind(0)  # T × (B, 4·size)
+        gates = StepProduct(torch.cat([w_ih[:, c.frame_dim:split], self.cell.weight_hh], dim=1).t())
+        language = start.language
+        no_word = language.outputs.new_zeros(language.mask.shape).masked_fill(~language.mask, float("-inf"))
+        no_word = no_word[:, None]  # (B, 1, L)
+        query = StepProduct(self.attention.query.weight.t())
+        score = StepProduct(language.outputs.transpose(1, 2).contiguous())  # (B, size, L)
+        read = StepProduct(language.outputs)
+        h, cell = start.lstm
+        hs, langs = [], []
+        for t in range(steps):
+            q = query(h, self.attention.query.bias)[:, None]  # (B, 1, size)
+            lang = read(score(q, no_word).softmax(dim=-1))[:, 0]  # (B, size)
+            h, cell = lstm_update(gates(torch.cat([lang, h], dim=1), pre[t]), cell)
+            if h_noise is not None:
+                h, cell = h * h_noise[t], cell * c_noise[t]
+            hs.append(h)
+            langs.append(lang)
+        cont = torch.cat([torch.stack(hs, dim=1), frames.transpose(0, 1), torch.stack(langs, dim=1), actions], dim=-1)
+        return {
+            "action_logits": self.action_head(cont),
+            "subgoal": torch.sigmoid(self.subgoal_head(cont)).squeeze(-1),
+            "progress": torch.sigmoid(self.progress_head(cont)).squeeze(-1),
+            "mask_logits": decode_masks(self.mask_head, cont, mask_steps),
+        }
 
     def loss(self, outputs: dict, batch: dict, weights: LossWeights = WEIGHTS) -> dict[str, torch.Tensor]:
         """Action cross entropy + mask loss + λ_s, λ_p × progress terms (:func:`~agents.moca.model.imitation_loss`)."""
