@@ -14,7 +14,6 @@ reference path (nDTW, SDTW).
 from __future__ import annotations
 
 import math
-from collections import deque
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from itertools import pairwise
@@ -22,6 +21,7 @@ from numbers import Integral, Real
 from typing import TYPE_CHECKING, TypedDict
 
 from moca_sim.errors import InvalidValueError
+from moca_sim.tasks.navigation import geodesic_hops
 
 if TYPE_CHECKING:
     from moca_sim.scene.navgrid import NavGrid
@@ -203,24 +203,14 @@ def _goal_set(goal_cells: Cell | Iterable[Cell]) -> set[Cell]:
 def geodesic_distances(grid: NavGrid, goal_cells: Cell | Iterable[Cell]) -> dict[Cell, float]:
     """Geodesic distance in metres from every grid cell that can reach the goal to the nearest goal cell.
 
-    Multi-source breadth-first search over 4-neighbour grid moves; distance = hops × ``grid.step``.
+    Multi-source breadth-first search over 4-neighbour grid moves
+    (:func:`moca_sim.tasks.navigation.geodesic_hops`); distance = hops × ``grid.step``.
     ``goal_cells`` is one cell or several (any of them counts as the goal).
     """
     goals = _goal_set(goal_cells)
     if not goals:
         raise ValueError("goal_cells is empty")
-    for g in sorted(goals):
-        if g not in grid:
-            raise ValueError(f"goal cell {g} is not on the navigation grid")
-    hops = dict.fromkeys(goals, 0)
-    queue = deque(sorted(goals))
-    while queue:
-        cell = queue.popleft()
-        for n in grid.neighbours(cell):
-            if n not in hops:
-                hops[n] = hops[cell] + 1
-                queue.append(n)
-    return {c: h * grid.step for c, h in hops.items()}
+    return {c: h * grid.step for c, h in geodesic_hops(grid, goals).items()}
 
 
 class NavigationScore(TypedDict):
@@ -316,3 +306,122 @@ def summarize_navigation(scores: Sequence[Mapping]) -> dict:
     for key in NavigationScore.__annotations__:
         out[key] = sum(float(s[key]) for s in scores) / len(scores)
     return out
+
+
+#: nDTW's threshold (m) for the navigation task family's episodes: the object goals' success radius
+#: (``tasks.navigation.OBJECT_SUCCESS_RADIUS``), as Ilharco et al. tie it to the success threshold;
+#: R2R's 3 m would make any walk in a 5 m room look faithful.
+NAV_NDTW_THRESHOLD = 1.0
+
+
+@dataclass(frozen=True)
+class AskedQuestion:
+    """One question an agent asked: its geodesic distance (m) to the goal when it asked, and after it acted on
+    the answer (when it asked its next question, or at the end)."""
+
+    before: float
+    after: float
+
+    @property
+    def closer(self) -> bool:
+        """Whether acting on the answer brought the agent closer to the goal."""
+        return self.after < self.before
+
+
+def question_metrics(asked: Sequence[AskedQuestion | Sequence[float]]) -> dict:
+    """SCoA's measure of its questions (Fig. 4): ``questions`` asked, ``answers_closer`` (how many answers
+    moved the agent closer to the goal: distance after < before) and ``closer_share`` (their share; None
+    when no question was asked). Each question is an :class:`AskedQuestion` or a ``(before, after)`` pair."""
+    items = [q if isinstance(q, AskedQuestion) else AskedQuestion(*map(float, q)) for q in asked]
+    closer = sum(q.closer for q in items)
+    return {"questions": len(items), "answers_closer": closer, "closer_share": closer / len(items) if items else None}
+
+
+def questions_from_path(cells: Sequence[Cell], asked_at: Sequence[int], goal_cells: Cell | Iterable[Cell],
+                        grid: NavGrid) -> list[AskedQuestion]:
+    """The questions of a walk that visited ``cells``, asked when it was at ``cells[k]`` for each ``k`` in
+    ``asked_at`` (ascending): the distance then, and when the next question was asked (the last: at the end)."""
+    dist = geodesic_distances(grid, goal_cells)
+    ks = list(asked_at)
+    if any(not 0 <= k < len(cells) for k in ks) or ks != sorted(ks):
+        raise ValueError(f"asked_at must be ascending indices into the {len(cells)} cells, got {ks}")
+    ends = ks[1:] + [len(cells) - 1]
+    return [AskedQuestion(dist[tuple(cells[k])], dist[tuple(cells[e])]) for k, e in zip(ks, ends)]
+
+
+@dataclass(frozen=True)
+class NavigationRecord:
+    """One navigation episode as walked: the cells visited in order (the start first, one per step; a
+    rotation repeats the cell), the goal cells, the reference path, the success radius (m), the steps
+    taken and the questions asked (:class:`AskedQuestion`, or ``(before, after)`` pairs)."""
+
+    episode_id: str
+    task_type: str
+    cells: tuple[Cell, ...]
+    goal_cells: tuple[Cell, ...]
+    reference: tuple[Cell, ...]
+    success_radius: float
+    steps: int
+    questions: tuple[AskedQuestion, ...] = ()
+
+    def __post_init__(self) -> None:  # (before, after) pairs are accepted as questions
+        asked = tuple(q if isinstance(q, AskedQuestion) else AskedQuestion(*map(float, q)) for q in self.questions)
+        object.__setattr__(self, "questions", asked)
+
+    def to_dict(self) -> dict:
+        """Plain data for a JSON line."""
+        return {"episode_id": self.episode_id, "task_type": self.task_type, "cells": [list(c) for c in self.cells],
+                "goal_cells": [list(c) for c in self.goal_cells], "reference": [list(c) for c in self.reference],
+                "success_radius": self.success_radius, "steps": self.steps,
+                "questions": [[q.before, q.after] for q in self.questions]}
+
+    @classmethod
+    def from_record(cls, record: Mapping) -> NavigationRecord:
+        """Read :meth:`to_dict`'s plain data back."""
+        cells = lambda v: tuple(tuple(int(x) for x in c) for c in v)  # noqa: E731
+        return cls(str(record["episode_id"]), str(record["task_type"]), cells(record["cells"]),
+                   cells(record["goal_cells"]), cells(record["reference"]), float(record["success_radius"]),
+                   int(record["steps"]),
+                   tuple(AskedQuestion(float(a), float(b)) for a, b in record.get("questions", ())))
+
+
+def score_navigation_episode(record: NavigationRecord, grid: NavGrid,
+                             ndtw_threshold: float = NAV_NDTW_THRESHOLD) -> dict:
+    """Every navigation metric of one walked episode: :func:`navigation_metrics` with the record's success
+    radius (navigation error, success, oracle success, SPL, goal progress), :func:`path_fidelity` against the
+    reference path (nDTW, SDTW, with ``ndtw_threshold``) and :func:`question_metrics`; plus ``task_type``,
+    ``steps`` and the shortest distance ``geodesic_distance`` (m)."""
+    nav = navigation_metrics(record.cells, record.goal_cells, grid, record.success_radius)
+    fidelity = path_fidelity(record.cells, record.reference, grid, ndtw_threshold)
+    shortest = geodesic_distances(grid, record.goal_cells)[tuple(record.cells[0])]
+    return {"episode_id": record.episode_id, "task_type": record.task_type, "steps": record.steps,
+            "geodesic_distance": shortest, **nav, **fidelity, **question_metrics(record.questions)}
+
+
+#: The per-episode figures :func:`summarize_navigation_episodes` averages.
+NAVIGATION_MEANS = ("navigation_error", "success", "oracle_success", "spl", "goal_progress", "ndtw", "sdtw", "steps")
+
+
+def summarize_navigation_episodes(scores: Sequence[Mapping]) -> dict:
+    """A split's navigation metrics from :func:`score_navigation_episode`'s scores: ``episodes``; the mean
+    of each of :data:`NAVIGATION_MEANS` (success and oracle success as rates ``success`` and
+    ``oracle_success``) with ``success_ci`` (Wilson 95 %); ``questions_per_episode`` (mean); and
+    ``closer_share`` pooled over all questions (Σ closer / Σ asked; None if none was asked); the same per
+    task type under ``per_task_type``."""
+    if not scores:
+        raise ValueError("summarize_navigation_episodes needs at least one episode score")
+
+    def rates(group: Sequence[Mapping]) -> dict:
+        out: dict = {"episodes": len(group)}
+        for key in NAVIGATION_MEANS:
+            out[key] = sum(float(s[key]) for s in group) / len(group)
+        out["success_ci"] = list(wilson_interval(sum(bool(s["success"]) for s in group), len(group)))
+        asked = sum(int(s["questions"]) for s in group)
+        out["questions_per_episode"] = asked / len(group)
+        out["closer_share"] = sum(int(s["answers_closer"]) for s in group) / asked if asked else None
+        return out
+
+    by_type: dict[str, list[Mapping]] = {}
+    for s in scores:
+        by_type.setdefault(str(s["task_type"]), []).append(s)
+    return {**rates(scores), "per_task_type": {t: rates(by_type[t]) for t in sorted(by_type)}}

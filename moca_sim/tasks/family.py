@@ -65,14 +65,19 @@ class TaskType(ABC):
 
 @dataclass(frozen=True)
 class TaskFamily:
-    """A named group of task types, registered together."""
+    """A named group of task types, registered together. ``tables`` says whether the layers above keep
+    its types in their per-type tables (the expert's ``PLANS``, the ``GOAL_TEMPLATES``; see
+    :func:`check_table`): ALFRED's family does; a family with its own expert and language (navigation,
+    ``moca_sim.tasks.navigation``) does not."""
 
     name: str
     types: tuple[TaskType, ...]
+    tables: bool = True
 
 
 _FAMILIES: dict[str, TaskFamily] = {}
 _TYPES: dict[str, TaskType] = {}
+_TABLED: dict[str, TaskType] = {}  # the types of families that keep table entries
 
 
 def register(family: TaskFamily) -> TaskFamily:
@@ -86,7 +91,16 @@ def register(family: TaskFamily) -> TaskFamily:
         raise InvalidValueError(f"task family {family.name!r}: task types {', '.join(taken)} are registered already")
     _FAMILIES[family.name] = family
     _TYPES.update((t.name, t) for t in family.types)
+    if family.tables:
+        _TABLED.update((t.name, t) for t in family.types)
     return family
+
+
+def family(name: str) -> TaskFamily:
+    """The registered task family ``name``; :class:`UnknownNameError` naming the registered ones if none."""
+    if name not in _FAMILIES:
+        raise UnknownNameError("task family", name, _FAMILIES)
+    return _FAMILIES[name]
 
 
 def task_type(name: str) -> TaskType:
@@ -96,9 +110,16 @@ def task_type(name: str) -> TaskType:
     return _TYPES[name]
 
 
-def task_types() -> tuple[str, ...]:
-    """The names of every registered task type, in the order they were registered."""
+def task_types(family_name: str | None = None) -> tuple[str, ...]:
+    """The names of every registered task type (of one family, if given), in the order they were registered."""
+    if family_name is not None:
+        return tuple(t.name for t in family(family_name).types)
     return tuple(_TYPES)
+
+
+def tabled_types() -> tuple[str, ...]:
+    """The registered task types that the per-type tables must have entries for (of families with ``tables``)."""
+    return tuple(_TABLED)
 
 
 def table_entry(what: str, table: Mapping[str, T], name: str) -> T:
@@ -113,9 +134,10 @@ def table_entry(what: str, table: Mapping[str, T], name: str) -> T:
 
 def check_table(what: str, table: Mapping[str, object]) -> None:
     """Raise :class:`InvalidValueError` naming them unless ``table`` (the ``what`` of each task type)
-    has an entry for every registered task type and none for another."""
-    missing = [n for n in _TYPES if n not in table]
-    extra = sorted(n for n in table if n not in _TYPES)
+    has an entry for every registered task type of the families that keep tables (:attr:`TaskFamily.tables`)
+    and none for another."""
+    missing = [n for n in _TABLED if n not in table]
+    extra = sorted(n for n in table if n not in _TABLED)
     if missing or extra:
         raise InvalidValueError(f"the {what} table lacks task types [{', '.join(missing)}] "
                                 f"and has unregistered ones [{', '.join(extra)}]")

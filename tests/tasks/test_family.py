@@ -1,5 +1,6 @@
-"""The task family registry: ALFRED's seven types registered once, an unknown type an error naming the
-known ones wherever a type is looked up, and the expert's and the language's tables complete."""
+"""The task family registry: ALFRED's seven types registered once (then the navigation family's), an
+unknown type an error naming the known ones wherever a type is looked up, and the expert's and the
+language's tables complete for the families that keep entries in them."""
 
 import numpy as np
 import pytest
@@ -10,7 +11,8 @@ from moca_sim.language.annotate import goal_statement
 from moca_sim.language.templates import GOAL_TEMPLATES
 from moca_sim.tasks import TASK_TYPES, Task, goal_conditions
 from moca_sim.tasks.alfred import ALFRED
-from moca_sim.tasks.family import TaskFamily, check_table, register, task_types
+from moca_sim.tasks.family import TaskFamily, check_table, register, tabled_types, task_types
+from moca_sim.tasks.navigation import NAVIGATION_TYPES
 from moca_sim.tasks.sampler import sample_task, valid_tasks
 
 UNKNOWN = Task("fly_to_the_moon", "Apple", "Plate")
@@ -22,9 +24,11 @@ def names_the_known(error: pytest.ExceptionInfo) -> None:
     assert all(t in str(error.value) for t in TASK_TYPES)
 
 
-def test_alfred_is_the_registered_family():
-    assert task_types() == TASK_TYPES == tuple(t.name for t in ALFRED.types)
+def test_alfred_is_the_registered_family_with_tables():
+    assert task_types("alfred") == TASK_TYPES == tuple(t.name for t in ALFRED.types)
     assert len(TASK_TYPES) == 7
+    assert task_types() == TASK_TYPES + NAVIGATION_TYPES
+    assert tabled_types() == TASK_TYPES  # navigation keeps no entries in PLANS or GOAL_TEMPLATES
 
 
 def test_an_unknown_type_is_an_error_naming_the_known_ones_everywhere():
@@ -50,7 +54,7 @@ def test_an_unknown_type_is_an_error_naming_the_known_ones_everywhere():
 
 @pytest.mark.parametrize("what, table", [("expert plan", PLANS), ("goal template", GOAL_TEMPLATES)])
 def test_every_registered_type_has_an_entry_in_each_table(what, table):
-    assert set(table) == set(task_types())
+    assert set(table) == set(tabled_types())
     check_table(what, table)
     with pytest.raises(InvalidValueError, match="look_at_obj_in_light"):
         check_table(what, {k: v for k, v in table.items() if k != "look_at_obj_in_light"})
@@ -63,4 +67,6 @@ def test_the_registry_refuses_a_name_taken():
         register(TaskFamily("alfred", ()))
     with pytest.raises(InvalidValueError, match="pick_and_place_simple"):
         register(TaskFamily("alfred_again", ALFRED.types[:1]))
-    assert task_types() == TASK_TYPES
+    with pytest.raises(InvalidValueError, match="navigation"):
+        register(TaskFamily("navigation", ()))
+    assert task_types() == TASK_TYPES + NAVIGATION_TYPES
