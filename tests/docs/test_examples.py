@@ -45,6 +45,7 @@ EXAMPLES = {
     ("simulator.md", "def test_a_drawer_opens_and_closes"): "tests/docs/test_scripted_example.py",
     ("evaluation.md", "class TurnAndGrab"): "tests/eval/test_docs_example.py",
     ("simulator.md", "oracle = Oracle(sim, mug)"): "test_oracle_example",
+    ("navigation.md", 'gym.make("MocaSim/VDN-v0"'): "test_vdn_example",
 }
 
 
@@ -113,6 +114,16 @@ def test_oracle_example(capsys):
     assert looks == "What does the mug look like? -> It is a blue mug, on the counter."
     assert which == "Which way now? -> Go ahead three steps."
     assert actions == "('MoveAhead', 'MoveAhead', 'MoveAhead')"
+
+
+def test_vdn_example(capsys):
+    run(block("navigation.md", 'gym.make("MocaSim/VDN-v0"'), "navigation.md")
+    instruction, asked, walked = capsys.readouterr().out.splitlines()
+    assert instruction.split(" ((")[0].endswith(".") and "'Which way now?'" not in instruction.split(" ((")[0]
+    question, answer = asked.rsplit(" ", 1)[0].split(" -> ")
+    assert question == "Which way now?" and answer.endswith(".") and asked.endswith(" -0.1")
+    start, total, success, spl = walked.split()
+    assert float(total) == float(start) + 1.0 and (success, spl) == ("True", "1.0")
 
 
 def readme_command(verb: str) -> list[str]:
