@@ -484,7 +484,7 @@ def parser() -> argparse.ArgumentParser:
         description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter
     )
     p.add_argument("--out", default="out/results", help="where every run goes (default out/results)")
-    p.add_argument("--train", type=int, default=2000, help="train trials (default 2000)")
+    p.add_argument("--train", type=int, default=1500, help="train trials (default 1500)")
     p.add_argument("--valid", type=int, default=100, help="valid_seen and valid_unseen trials each (default 100)")
     p.add_argument("--size", type=int, default=128, help="frame size (default 128)")
     p.add_argument("--per-trial", type=int, default=8,

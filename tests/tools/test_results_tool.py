@@ -67,7 +67,7 @@ def test_write_doc_replaces_only_the_tables(results, tmp_path):
 
 def test_the_defaults_evaluate_at_least_100_episodes_per_split(results):
     args = results.parser().parse_args([])
-    assert (args.episodes, args.valid, args.train) == (100, 100, 2000)
+    assert (args.episodes, args.valid, args.train) == (100, 100, 1500)
 
 
 def test_sr_cells_show_the_wilson_interval_also_for_old_summaries(results):
@@ -116,7 +116,7 @@ def test_dry_run_and_table_only(results, tmp_path, capsys):
     assert results.main(["--dry-run", "--out", str(out), "--doc", str(doc)]) == 0
     printed = capsys.readouterr().out.splitlines()
     assert printed and all(line.startswith("to do ") for line in printed)
-    assert any("--max-episodes 100" in line for line in printed) and any("--train 2000" in line for line in printed)
+    assert any("--max-episodes 100" in line for line in printed) and any("--train 1500" in line for line in printed)
     assert not doc.exists() and not out.exists()
     _fake_runs(results, out)
     doc.parent.mkdir()
