@@ -15,19 +15,38 @@ from moca_sim.data.splits import SPLITS
 from moca_sim.errors import MocaSimError
 
 
+def _backend_args(p: argparse.ArgumentParser) -> None:
+    """--workers, --backend and --address: where a long job's workers run (moca_sim.jobs, docs/cluster.md)."""
+    p.add_argument("--workers", type=int, default=None,
+                   help="worker processes (default 1; with --backend ray, one per CPU of the cluster)")
+    p.add_argument("--backend", choices=["local", "ray"], default="local",
+                   help="local: worker processes on this machine (default); ray: actors on a Ray cluster "
+                   "(pip install 'moca_sim[ray]'), the same files")
+    p.add_argument("--address", default=None, metavar="auto|HOST:PORT",
+                   help="with --backend ray, the cluster to use: auto (the one started on this machine with "
+                   "`ray start --head`), HOST:PORT of its head, or ray://HOST:PORT (default: RAY_ADDRESS, a "
+                   "cluster running here, or else a new one for this run alone)")
+
+
 def _scene_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--size", type=int, default=300, help="egocentric frame size in pixels (default 300)")
     p.add_argument("--views", type=int, default=3, help="number of egocentric views to render (default 3)")
     p.add_argument("--shadows", action="store_true", help="render shadows (about 10x slower without a GPU)")
 
 
-def write_scene(room_type: str, seed: int, split: str, out: Path, size: int, views: int, shadows: bool) -> dict:
-    """Generate, build and settle one scene; write its SceneSpec, pictures and a summary."""
+def write_scene(room_type: str | None, seed: int, split: str, out: Path, size: int, views: int, shadows: bool,
+                rooms: int | None = None) -> dict:
+    """Generate, build and settle one scene (a room of ``room_type``, or a house of ``rooms`` rooms when
+    ``room_type`` is None); write its SceneSpec, pictures and a summary."""
     from moca_sim.errors import InvalidValueError
     from moca_sim.jobs import make_folder
     from moca_sim.scene import build_nav_grid, build_settled, generate_scene
     from moca_sim.scene.builder import MAX_FRAME
+    from moca_sim.scene.house import check_room_count, generate_house
     from moca_sim.viz.scene_pictures import write_scene_pictures
+
+    if room_type is None:
+        check_room_count(rooms)
 
     if not 1 <= size <= MAX_FRAME // 2:  # the top-down map is rendered at twice the size
         raise InvalidValueError(f"--size must be 1 to {MAX_FRAME // 2} pixels, got {size}")
@@ -35,7 +54,7 @@ def write_scene(room_type: str, seed: int, split: str, out: Path, size: int, vie
         raise InvalidValueError(f"--views must be 0 or more, got {views}")
     make_folder(out)
     t0 = time.perf_counter()
-    spec = generate_scene(room_type, seed, split)
+    spec = generate_house(seed, rooms, split) if room_type is None else generate_scene(room_type, seed, split)
     t1 = time.perf_counter()
     built, data, report = build_settled(spec)
     t2 = time.perf_counter()
@@ -49,6 +68,7 @@ def write_scene(room_type: str, seed: int, split: str, out: Path, size: int, vie
         "objects": len(spec.objects),
         "geoms": int(built.model.ngeom),
         "nav_cells": len(grid.cells),
+        **({"rooms": [room.name for room in spec.rooms]} if spec.rooms else {}),
         "generate_s": round(t1 - t0, 3),
         "build_settle_s": round(t2 - t1, 3),
         "settled": report.at_rest,
@@ -59,16 +79,25 @@ def write_scene(room_type: str, seed: int, split: str, out: Path, size: int, vie
 
 
 def cmd_scene(args: argparse.Namespace) -> int:
-    summary = write_scene(args.room_type, args.seed, args.split, Path(args.out), args.size, args.views, args.shadows)
+    from moca_sim.errors import InvalidValueError
+
+    if (args.room_type is None) == (not args.house):
+        raise InvalidValueError("give either --room-type (one room) or --house (a house of --rooms rooms)")
+    if args.rooms is not None and not args.house:
+        raise InvalidValueError("--rooms is the number of rooms of a --house")
+    rooms = (5 if args.rooms is None else args.rooms) if args.house else None
+    summary = write_scene(args.room_type, args.seed, args.split, Path(args.out), args.size, args.views, args.shadows,
+                          rooms=rooms)
     print(json.dumps(summary, indent=1))
     print(f"wrote {args.out}")
     return 0
 
 
 def load_scene(text: str):
-    """A SceneSpec from a scene.json path or a scene id such as ``Kitchen_17_unseen``."""
+    """A SceneSpec from a scene.json path or a scene id such as ``Kitchen_17_unseen`` or ``House5_17_seen``."""
     from moca_sim.errors import InvalidValueError
     from moca_sim.scene import SceneSpec, generate_scene
+    from moca_sim.scene.house import generate_house
 
     path = Path(text)
     if path.suffix == ".json" or path.exists():
@@ -76,6 +105,8 @@ def load_scene(text: str):
     parts = text.split("_")
     if len(parts) != 3 or not parts[1].isdigit():
         raise InvalidValueError(f"--scene {text!r} is neither a scene.json file nor a scene id like Kitchen_17_unseen")
+    if parts[0].startswith("House") and parts[0][5:].isdigit():
+        return generate_house(int(parts[1]), int(parts[0][5:]), parts[2])
     return generate_scene(parts[0], int(parts[1]), parts[2])
 
 
@@ -132,7 +163,8 @@ def cmd_generate(args: argparse.Namespace) -> int:
                                 parse_scene_seeds(args.scene_seeds),
                                 Difficulty.parse(args.distractors, args.target_copies, args.room_scale))
     counts = {split: getattr(args, split) for split in SPLITS}
-    summary = generate_dataset(args.out, counts, args.workers, options, progress=not args.quiet)
+    summary = generate_dataset(args.out, counts, args.workers, options, progress=not args.quiet, backend=args.backend,
+                               address=args.address)
     print(format_summary(summary))
     print(f"dataset in {Path(args.out).resolve()} (summary.json, splits.json, progress.jsonl)")
     return 0 if not summary["failed"] else 1
@@ -175,10 +207,12 @@ def cmd_eval(args: argparse.Namespace) -> int:
     checkpoint = None if args.checkpoint is None else str(Path(args.checkpoint).resolve())
     settings = EvalSettings(args.agent, str(Path(args.data)), args.split, args.seed, args.annotation, checkpoint,
                             args.subgoals)
-    summary = evaluate(settings, args.out, args.workers, args.max_episodes, progress=not args.quiet)
+    summary = evaluate(settings, args.out, args.workers, args.max_episodes, progress=not args.quiet,
+                       backend=args.backend, address=args.address)
     print(results_table(summary))
     run = summary["this_run"]
-    print(f"{run['episodes']} episodes in {run['seconds']} s with {run['workers']} worker(s) "
+    print(f"{run['episodes']} episodes in {run['seconds']} s with {run['workers']} worker(s)"
+          f"{' on Ray' if run['backend'] == 'ray' else ''} "
           f"({run['episodes_per_minute']} per minute), {run['errors']} errors; results in {Path(args.out).resolve()}")
     return 0 if not run["errors"] and not summary["missing"] else 1
 
@@ -212,11 +246,15 @@ def parser() -> argparse.ArgumentParser:
     top = argparse.ArgumentParser(prog="moca-sim", description="moca_sim: ALFRED-style household scenes on MuJoCo.")
     verbs = top.add_subparsers(dest="verb", required=True, metavar="VERB")
 
-    p = verbs.add_parser("scene", help="generate one scene and write its SceneSpec and pictures",
-                         description="Generate one procedural room, build and settle it in MuJoCo, and write "
-                         "scene.json (the SceneSpec), topdown.png (with the navigation grid), ego_<k>.png "
-                         "(egocentric views at 1.5 m) and summary.json into --out.")
-    p.add_argument("--room-type", required=True, choices=ROOM_TYPES, help="ALFRED room type")
+    p = verbs.add_parser("scene", help="generate one scene (a room or a house) and write its SceneSpec and pictures",
+                         description="Generate one procedural room (--room-type) or house (--house --rooms N), build "
+                         "and settle it in MuJoCo, and write scene.json (the SceneSpec), topdown.png (with the "
+                         "navigation grid; a house's with its rooms' names), ego_<k>.png (egocentric views at 1.5 m) "
+                         "and summary.json into --out.")
+    p.add_argument("--room-type", choices=ROOM_TYPES, help="ALFRED room type (one room)")
+    p.add_argument("--house", action="store_true", help="a house of several rooms instead of one room")
+    p.add_argument("--rooms", type=int, default=None,
+                   help="rooms of the --house, its hallway included: 2 to 8 (default 5)")
     p.add_argument("--seed", type=int, required=True, help="generation seed (non-negative integer)")
     p.add_argument("--split", default="seen", choices=STYLE_SPLITS,
                    help="style split: 'unseen' draws held-out textures and colours (default seen)")
@@ -252,7 +290,7 @@ def parser() -> argparse.ArgumentParser:
             metavar="N",
             help=f"number of {split} trials (default 0)",
         )
-    p.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
+    _backend_args(p)
     p.add_argument("--size", type=int, default=300, help="frame size in pixels (default 300, ALFRED's)")
     p.add_argument("--depth", action="store_true", help="also write depth_images/ (uint16 millimetres)")
     p.add_argument(
@@ -315,7 +353,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--data", required=True, help="dataset folder written by moca-sim generate")
     p.add_argument("--split", required=True, choices=SPLITS, help="split to evaluate")
     p.add_argument("--out", required=True, help="output folder (created, or resumed if it exists)")
-    p.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
+    _backend_args(p)
     p.add_argument("--seed", type=int, default=0, help="the agent's seed (default 0)")
     p.add_argument(
         "--annotation", type=int, default=0, help="which of a trial's language annotations the agent gets (default 0)"

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import json
 import shutil
+import socket
 import time
 import traceback
 from collections import Counter, defaultdict
@@ -26,7 +27,7 @@ from pathlib import Path
 
 from moca_sim.data.splits import SCENE_SEEDS, SPLITS, TEST_SPLITS, check_scene_seeds, check_split, episode_seeds
 from moca_sim.errors import InvalidValueError
-from moca_sim.jobs import append_jsonl, keep_settings, make_folder, open_log, read_jsonl, run_jobs
+from moca_sim.jobs import append_jsonl, keep_settings, make_folder, open_log, read_jsonl, run_jobs, worker_count
 from moca_sim.tasks.episode import Difficulty
 
 #: How many tasks one index may draw before it is recorded as failed.
@@ -119,6 +120,20 @@ def _job(args: tuple) -> dict:
                 "traceback": traceback.format_exc(), "discarded": []}
 
 
+def _lost(args: tuple, reason: str) -> dict:
+    """The record of a trial whose worker died every time it was given it (it is tried again on the next run)."""
+    out, split, index, options = args
+    return {"split": split, "index": index, "status": "error", "error": f"WorkerLost: {reason}", "discarded": []}
+
+
+def _check_output(out: str) -> None:
+    """A worker's check that it sees the dataset folder (on a cluster, a folder every node shares)."""
+    if not Path(out).is_dir():
+        raise InvalidValueError(f"the dataset folder {out} is not there on the worker's machine "
+                                f"({socket.gethostname()}): with Ray on several machines, --out must be a folder "
+                                "that every node shares, at the same path (docs/cluster.md)")
+
+
 def read_progress(out: Path) -> list[dict]:
     """Every record of a finished index, in the order written (a torn last line from a crash is ignored)."""
     return read_jsonl(Path(out) / "progress.jsonl")
@@ -129,10 +144,14 @@ def latest_progress(out: Path) -> dict[tuple[str, int], dict]:
     return {(r["split"], r["index"]): r for r in read_progress(out)}
 
 
-def generate_dataset(out: str | Path, counts: dict[str, int], workers: int = 1,
-                     options: GenerationOptions | None = None, progress: bool = True) -> dict:
+def generate_dataset(out: str | Path, counts: dict[str, int], workers: int | None = 1,
+                     options: GenerationOptions | None = None, progress: bool = True, backend: str = "local",
+                     address: str | None = None) -> dict:
     """Generate ``counts[split]`` trials of each split into ``out``; the summary. A folder that holds
-    some already is resumed: its saved trials are kept, its failed ones tried again."""
+    some already is resumed: its saved trials are kept, its failed ones tried again.
+
+    ``backend="ray"`` runs the trials on the Ray cluster at ``address`` (:func:`moca_sim.jobs.run_jobs`;
+    ``workers`` None: one per CPU of it), which writes the same files as the local workers."""
     from tqdm import tqdm
 
     options = options or GenerationOptions()
@@ -141,22 +160,22 @@ def generate_dataset(out: str | Path, counts: dict[str, int], workers: int = 1,
         check_split(split)
         if isinstance(n, bool) or not isinstance(n, int) or n < 0:
             raise InvalidValueError(f"the number of {split} trials must be a non-negative integer, got {n!r}")
-    if workers < 1:
-        raise InvalidValueError(f"--workers must be at least 1, got {workers}")
+    workers = worker_count(workers, backend, address)
     out = make_folder(out)
     keep_settings(out / "generation.json", asdict(options), "generated with", asdict(GenerationOptions()))
     for partial in sorted(out.glob("**/*.partial")):  # trials half-written when a run was killed
         shutil.rmtree(partial)
     before = latest_progress(out)
     todo = [(s, i) for s in SPLITS for i in range(counts.get(s, 0)) if before.get((s, i), {}).get("status") != "saved"]
-    jobs = [(str(out), s, i, options) for s, i in todo]
+    jobs = [(str(out.resolve()), s, i, options) for s, i in todo]
     retried = sum((s, i) in before for s, i in todo)
     t0 = time.perf_counter()
     frames = 0
     with open_log(out / "progress.jsonl") as log, \
             tqdm(total=len(jobs), disable=not progress, desc="trials", unit="trial") as bar:
         try:
-            for record in run_jobs(_job, jobs, workers):
+            for record in run_jobs(_job, jobs, workers, _check_output, (str(out.resolve()),), backend, address,
+                                   _lost):
                 append_jsonl(log, record)
                 frames += record.get("frames", 0)
                 bar.update(1)
@@ -167,6 +186,7 @@ def generate_dataset(out: str | Path, counts: dict[str, int], workers: int = 1,
     seconds = time.perf_counter() - t0
     summary = summarize(out, counts)
     summary["this_run"] = {"trials": len(jobs), "retried": retried, "seconds": round(seconds, 1), "workers": workers,
+                           "backend": backend,
                            "frames_per_second": round(frames / seconds, 2) if seconds > 0 and frames else 0.0}
     (out / "summary.json").write_text(json.dumps(summary, indent=1, sort_keys=True))
     _write_splits(out, counts)
@@ -176,6 +196,7 @@ def generate_dataset(out: str | Path, counts: dict[str, int], workers: int = 1,
 def summarize(out: str | Path, counts: dict[str, int] | None = None) -> dict:
     """Counts per split and task type, mean demonstration length and the expert's discard rate."""
     records = [r for r in latest_progress(out).values() if counts is None or r["index"] < counts.get(r["split"], 0)]
+    records.sort(key=lambda r: (SPLITS.index(r["split"]), r["index"]))  # not the order they finished in
     saved = [r for r in records if r["status"] == "saved"]
     per_split: dict = defaultdict(Counter)
     for r in saved:
@@ -214,7 +235,8 @@ def format_summary(summary: dict) -> str:
     run = summary.get("this_run")
     if run:
         retried = f" ({run['retried']} of them tried again after failing before)" if run.get("retried") else ""
+        backend = " on Ray" if run.get("backend") == "ray" else ""
         lines.append(f"this run: {run['trials']} trials{retried} in {run['seconds']} s with {run['workers']} "
-                     f"worker(s), {run['frames_per_second']} frames/s")
+                     f"worker(s){backend}, {run['frames_per_second']} frames/s")
     lines += [f"failed: {f}" for f in summary["failed"]]
     return "\n".join(lines)

@@ -18,7 +18,7 @@ from __future__ import annotations
 import json
 import time
 import traceback
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
 from moca_sim.data.datasets import trial_dirs
@@ -31,7 +31,7 @@ from moca_sim.eval.metrics import (
     summarize_navigation,
     summarize_subgoals,
 )
-from moca_sim.jobs import append_jsonl, keep_settings, open_log, read_jsonl, run_jobs
+from moca_sim.jobs import append_jsonl, keep_settings, open_log, read_jsonl, run_jobs, worker_count
 
 #: A GotoLocation segment succeeds in the navigation metrics within this geodesic distance (m) of
 #: the expert's end cell: about an arm's reach plus a grid step, in rooms 4–7 m across (R2R's 3 m
@@ -67,6 +67,12 @@ def _init_worker(settings: EvalSettings, workers: int = 1) -> None:
 
     if workers > 1:
         os.environ.setdefault("OMP_NUM_THREADS", "1")
+    if not Path(settings.data).is_dir():
+        import socket
+
+        raise InvalidValueError(f"the dataset {settings.data} is not there on the worker's machine "
+                                f"({socket.gethostname()}): with Ray on several machines, --data must be a folder "
+                                "that every node shares, at the same path (docs/cluster.md)")
 
     _close_worker()
     agent = load_agent(settings.agent, settings.seed, settings.data, settings.checkpoint)
@@ -111,6 +117,12 @@ def _job(job: tuple[str, int | None]) -> dict:
                 "traceback": traceback.format_exc()}
 
 
+def _lost(job: tuple[str, int | None], reason: str) -> dict:
+    """The error record of an episode whose worker died every time it was given it (retried on the next run)."""
+    rel, k = job
+    return {"trial": rel, "subgoal_index": k, "error": f"WorkerLost: {reason}"}
+
+
 def _key(record: dict) -> tuple:
     return record["trial"], record.get("subgoal_index")
 
@@ -124,15 +136,18 @@ def _jobs(settings: EvalSettings, trials: list[str]) -> list[tuple[str, int | No
     return [(rel, k) for rel in trials for k in range(len(load_trial(data, data / rel, settings.split).subgoals))]
 
 
-def evaluate(settings: EvalSettings, out: str | Path, workers: int = 1, max_episodes: int | None = None,
-             progress: bool = True) -> dict:
-    """Run (or resume) an evaluation into ``out``; its summary."""
+def evaluate(settings: EvalSettings, out: str | Path, workers: int | None = 1, max_episodes: int | None = None,
+             progress: bool = True, backend: str = "local", address: str | None = None) -> dict:
+    """Run (or resume) an evaluation into ``out``; its summary.
+
+    ``backend="ray"`` runs the episodes on the Ray cluster at ``address`` (:func:`moca_sim.jobs.run_jobs`;
+    ``workers`` None: one per CPU of it), whose records are the local workers' (the data folder must be
+    at the same path on every node)."""
     from tqdm import tqdm
 
     from moca_sim.eval.agent import load_agent
 
-    if workers < 1:
-        raise InvalidValueError(f"--workers must be at least 1, got {workers}")
+    workers = worker_count(workers, backend, address)
     if max_episodes is not None and max_episodes < 1:
         raise InvalidValueError(f"--max-episodes must be at least 1, got {max_episodes}")
     data = Path(settings.data)
@@ -152,7 +167,10 @@ def evaluate(settings: EvalSettings, out: str | Path, workers: int = 1, max_epis
     errors = 0
     with open_log(log_path) as log, tqdm(total=len(jobs), initial=len(jobs) - len(todo), disable=not progress,
                                          desc="subgoals" if settings.subgoals else "episodes", unit="ep") as bar:
-        for record in run_jobs(_job, todo, workers, _init_worker, (settings, min(workers, len(todo)))):
+        # the workers get the data folder's absolute path (a Ray worker's working folder is not this one's)
+        worker_settings = replace(settings, data=str(data.resolve()))
+        for record in run_jobs(_job, todo, workers, _init_worker, (worker_settings, min(workers, len(todo))),
+                               backend, address, _lost):
             append_jsonl(log, record)
             bar.update(1)
             if "error" in record:
@@ -165,6 +183,7 @@ def evaluate(settings: EvalSettings, out: str | Path, workers: int = 1, max_epis
     summary = summarize_records(settings, [records[j] for j in jobs if j in records])
     summary["missing"] = len(jobs) - len(records)
     summary["this_run"] = {"episodes": len(todo), "errors": errors, "seconds": round(seconds, 1), "workers": workers,
+                           "backend": backend,
                            "episodes_per_minute": round(60 * len(todo) / seconds, 2) if seconds > 0 and todo else 0.0}
     (out / "summary.json").write_text(json.dumps(summary, indent=1, sort_keys=True))
     (out / "results.md").write_text(results_table(summary))

@@ -34,7 +34,7 @@ from moca_sim.catalog.shapes.registry import make_shape
 from moca_sim.catalog.table import LIGHT_SOURCES
 from moca_sim.catalog.textures import load_texture
 from moca_sim.errors import SpecError
-from moca_sim.scene.spec import Instance, SceneSpec, Wall
+from moca_sim.scene.spec import Instance, SceneSpec, Wall, room_at, room_material
 
 _GEOM_TYPES = {
     "box": mujoco.mjtGeom.mjGEOM_BOX,
@@ -96,6 +96,10 @@ class BuiltScene:
     free_qpos: dict[str, int]
     joints: list[JointInfo]
     surfaces: list[SurfaceInfo]
+    #: In a house, the room (index into ``spec.rooms``) each geom and each light is in, −1 for the house's own
+    #: (its key light, the agent); None in a single room. Free objects' geoms have the room they start in.
+    geom_room: np.ndarray | None = None
+    light_room: np.ndarray | None = None
     _index: dict[str, int] = field(default_factory=dict, repr=False)
 
     def instance_index(self, object_id: str) -> int:
@@ -304,7 +308,7 @@ def build_scene(spec: SceneSpec, extend: Callable[[mujoco.MjSpec], None] | None 
 
     _add_materials(mj, spec.materials, uv_copies=merge_static)
     merger = _Merger(mj, spec.materials) if merge_static else None
-    _add_shell(mj, spec, merger)
+    shell_rooms = _add_house_shell(mj, spec, merger) if spec.rooms else _add_shell(mj, spec, merger)
     for light in spec.lights:
         lamp = mj.worldbody.add_light(pos=light.pos, dir=light.dir, diffuse=light.diffuse, castshadow=light.castshadow)
         if light.directional:
@@ -332,7 +336,25 @@ def build_scene(spec: SceneSpec, extend: Callable[[mujoco.MjSpec], None] | None 
         merger.collapse_bounds(model)
     _damp_rotation(model)
     _tune_servos(model)
-    return _tables(spec, model, joint_names, surfaces)
+    built = _tables(spec, model, joint_names, surfaces)
+    if spec.rooms:
+        built.geom_room, built.light_room = _room_tables(built, shell_rooms)
+    return built
+
+
+def _room_tables(built: BuiltScene, shell_rooms: dict[str, int]) -> tuple[np.ndarray, np.ndarray]:
+    """The room of every geom and light of a house: the shell's as built, an instance's where it stands."""
+    model, spec = built.model, built.spec
+    instance_room = np.array([room_at(spec, *inst.pos[:2]) for inst in spec.instances] + [-1], dtype=np.int32)
+    geom_room = instance_room[built.geom_instance]
+    for name, room in shell_rooms.items():
+        geom_room[model.geom(name).id] = room
+    body_room = instance_room[built.body_instance]
+    light_room = np.where(model.light_bodyid > 0, body_room[model.light_bodyid], -1).astype(np.int32)
+    for light in range(model.nlight):
+        if model.light_bodyid[light] == 0 and model.light_type[light] != mujoco.mjtLightType.mjLIGHT_DIRECTIONAL:
+            light_room[light] = room_at(spec, *model.light_pos[light, :2])
+    return geom_room.astype(np.int32), light_room
 
 
 def _tune_servos(model: mujoco.MjModel, period: float = 0.25) -> None:
@@ -397,8 +419,9 @@ def _add_materials(mj: mujoco.MjSpec, materials: dict[str, MaterialSpec], uv_cop
                 uv.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = m.texture
 
 
-def _add_shell(mj: mujoco.MjSpec, spec: SceneSpec, merger: _Merger | None) -> None:
-    """The floor, the ceiling and the walls around their openings (the walls drawn as one mesh by ``merger``)."""
+def _add_shell(mj: mujoco.MjSpec, spec: SceneSpec, merger: _Merger | None) -> dict[str, int]:
+    """The floor, the ceiling and the walls around their openings (the walls drawn as one mesh by ``merger``),
+    and beyond each door way a stretch of corridor (:func:`_corridor`): a door way leads somewhere."""
     xs = [p[0] for p in spec.footprint]
     ys = [p[1] for p in spec.footprint]
     cx, cy, hx, hy = (
@@ -419,13 +442,109 @@ def _add_shell(mj: mujoco.MjSpec, spec: SceneSpec, merger: _Merger | None) -> No
     for i, wall in enumerate(spec.walls):
         convex = (_left_turn(spec.walls[i - 1], wall), _left_turn(wall, spec.walls[(i + 1) % n]))
         pieces += [(f"wall{i}_{j}", _wall_piece(wall, *piece)) for j, piece in enumerate(_wall_pieces(wall, convex))]
-    look = _Look(material="wall")
+        for j, op in enumerate(wall.openings):
+            floor, ceiling, walls = _corridor(wall, op, convex, h)
+            world.add_geom(name=f"corridor{i}_{j}/floor", type=mujoco.mjtGeom.mjGEOM_BOX, size=floor.half.tolist(),
+                           pos=floor.pos.tolist(), quat=floor.quat, material="floor")
+            world.add_geom(name=f"corridor{i}_{j}/ceiling", type=mujoco.mjtGeom.mjGEOM_BOX, size=ceiling.half.tolist(),
+                           pos=ceiling.pos.tolist(), quat=ceiling.quat, material="ceiling", group=GROUP_CEILING,
+                           contype=0, conaffinity=0)
+            pieces += [(f"corridor{i}_{j}/wall{k}", box) for k, box in enumerate(walls)]
+    _add_walls(mj, pieces, "wall", "walls", merger)
+    return {}
+
+
+def _add_walls(mj: mujoco.MjSpec, pieces: list[tuple[str, _Box]], material: str, prefix: str,
+               merger: _Merger | None) -> None:
+    """Wall boxes of one material, drawn as one mesh named ``<prefix>/merged0`` by ``merger``."""
+    world = mj.worldbody
+    look = _Look(material=material)
     merged = merger.plan([look] * len(pieces)) if merger else set()
     for k, (name, box) in enumerate(pieces):
         world.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_BOX, size=box.half.tolist(), pos=box.pos.tolist(),
-                       quat=box.quat, material="wall", group=GROUP_COLLISION if k in merged else GROUP_VISIBLE)
+                       quat=box.quat, material=material, group=GROUP_COLLISION if k in merged else GROUP_VISIBLE)
     if merged:
-        merger.draw(world, "walls", [(look, pieces[k][1]) for k in sorted(merged)])
+        merger.draw(world, prefix, [(look, pieces[k][1]) for k in sorted(merged)])
+
+
+#: The corridor beyond a single room's door way: how deep (m, from the wall's outer face), how far it runs on
+#: past each jamb, and its walls' thickness.
+CORRIDOR_DEPTH, CORRIDOR_RUN, CORRIDOR_WALL = 1.3, 1.0, 0.1
+
+
+def _corridor(wall: Wall, op, convex: tuple[bool, bool], height: float) -> tuple[_Box, _Box, list[_Box]]:
+    """The floor, the ceiling and the walls of a corridor running along ``wall`` outside its opening ``op``:
+    what a door way of a single room looks out on (not on the navigation grid: the agent stays in the room).
+
+    It runs :data:`CORRIDOR_RUN` past each jamb, but never past the wall's own ends (at the inner corner
+    of an L the next wall runs outward and closes it).
+    """
+    length = math.dist(wall.start, wall.end)
+    t, depth, w = wall.thickness, CORRIDOR_DEPTH, CORRIDOR_WALL
+    a0 = max(-t if convex[0] else 0.0, op.offset - CORRIDOR_RUN)
+    a1 = min(length + (t if convex[1] else 0.0), op.offset + op.width + CORRIDOR_RUN)
+
+    def box(a: float, b: float, out0: float, out1: float, z0: float, z1: float) -> _Box:
+        """The box over ``a..b`` along the wall, ``out0..out1`` outward from its inner face, ``z0..z1`` up."""
+        (x0, y0), (x1, y1) = wall.start, wall.end
+        dx, dy = (x1 - x0) / length, (y1 - y0) / length
+        mid, out = (a + b) / 2, (out0 + out1) / 2
+        pos = [x0 + dx * mid + dy * out, y0 + dy * mid - dx * out, (z0 + z1) / 2]
+        return _Box(np.array(pos), _yaw_quat(math.atan2(dy, dx)), np.array([(b - a) / 2, (out1 - out0) / 2,
+                                                                               (z1 - z0) / 2]))
+
+    floor = box(a0, a1, 0.0, t + depth + w, -0.101, -0.001)  # just below the room's floor, which wins where both are
+    ceiling = box(a0, a1, 0.0, t + depth + w, height + 0.001, height + 0.101)
+    walls = [box(a0, a1, t + depth, t + depth + w, 0.0, height),  # the corridor's far wall
+             box(a0, a0 + w, t, t + depth, 0.0, height), box(a1 - w, a1, t, t + depth, 0.0, height)]  # its ends
+    return floor, ceiling, walls
+
+
+def _add_house_shell(mj: mujoco.MjSpec, spec: SceneSpec, merger: _Merger | None) -> dict[str, int]:
+    """Each room of a house: its floor and ceiling (to the middle of the walls around it, in its own materials)
+    and its walls, drawn as one mesh per room. Returns the room of each geom by name."""
+    world = mj.worldbody
+    rooms: dict[str, int] = {}
+    by_room: dict[int, list[int]] = {}
+    for i, wall in enumerate(spec.walls):
+        by_room.setdefault(_wall_room(spec, wall), []).append(i)
+    h = spec.ceiling_height
+    for k, room in enumerate(spec.rooms):
+        xs, ys = [p[0] for p in room.footprint], [p[1] for p in room.footprint]
+        reach = max((spec.walls[i].thickness for i in by_room.get(k, [])), default=0.0)
+        cx, cy = (min(xs) + max(xs)) / 2, (min(ys) + max(ys)) / 2
+        hx, hy = (max(xs) - min(xs)) / 2 + reach, (max(ys) - min(ys)) / 2 + reach
+        floor, ceiling = _house_material(spec, k, "floor"), _house_material(spec, k, "ceiling")
+        world.add_geom(name=f"floor{k}", type=mujoco.mjtGeom.mjGEOM_BOX, size=[hx, hy, 0.05], pos=[cx, cy, -0.05],
+                       material=floor)
+        world.add_geom(name=f"ceiling{k}", type=mujoco.mjtGeom.mjGEOM_BOX, size=[hx, hy, 0.05], pos=[cx, cy, h + 0.05],
+                       material=ceiling, group=GROUP_CEILING, contype=0, conaffinity=0)
+        rooms[f"floor{k}"] = rooms[f"ceiling{k}"] = k
+    for k, indices in sorted(by_room.items()):
+        walls = [spec.walls[i] for i in indices]
+        pieces: list[tuple[str, _Box]] = []
+        for n, (i, wall) in enumerate(zip(indices, walls, strict=True)):
+            convex = (_left_turn(walls[n - 1], wall), _left_turn(wall, walls[(n + 1) % len(walls)]))
+            pieces += [(f"wall{i}_{j}", _wall_piece(wall, *p)) for j, p in enumerate(_wall_pieces(wall, convex))]
+        _add_walls(mj, pieces, _house_material(spec, k, "wall"), f"walls{k}", merger)
+        rooms.update({name: k for name, _ in pieces})
+        if merger is not None and f"walls{k}/merged0" in merger.geoms:
+            rooms[f"walls{k}/merged0"] = k
+    return rooms
+
+
+def _house_material(spec: SceneSpec, room: int, name: str) -> str:
+    """A house room's own material ``name`` (floor, wall, ceiling), or the house's where the room has none."""
+    own = room_material(room, name)
+    return own if own in spec.materials else name
+
+
+def _wall_room(spec: SceneSpec, wall: Wall) -> int:
+    """The room of a house a wall encloses: the one just inside the middle of its inner face (−1 if none)."""
+    (x0, y0), (x1, y1) = wall.start, wall.end
+    length = math.dist(wall.start, wall.end)
+    nx, ny = -(y1 - y0) / length, (x1 - x0) / length
+    return room_at(spec, (x0 + x1) / 2 + 0.01 * nx, (y0 + y1) / 2 + 0.01 * ny)
 
 
 def _left_turn(w0: Wall, w1: Wall) -> bool:

@@ -47,12 +47,12 @@ class FloorPlan:
     def __post_init__(self) -> None:
         if not self.shell.sides:  # a bare floor (single-instance scenes) has no door way
             return
-        self.clear.append(self.shell.door_clearance())
-        self.clear_heights.append(DOOR_HEIGHT)
-        side = self.shell.door_side
-        self.wall_spans.setdefault(side, []).append(
-            (self.shell.door_offset - 0.1, self.shell.door_offset + DOOR_WIDTH + 0.1, 0.0, DOOR_HEIGHT + 0.1)
-        )
+        for door in self.shell.doors:
+            self.clear.append(self.shell.door_clearance(door))
+            self.clear_heights.append(DOOR_HEIGHT)
+            side, offset = door
+            span = (offset - 0.1, offset + DOOR_WIDTH + 0.1, 0.0, DOOR_HEIGHT + 0.1)
+            self.wall_spans.setdefault(side, []).append(span)
 
     def fits(self, fp: Rect, clearance: Rect | None, ignore_clear: tuple[Rect, ...] = ()) -> bool:
         """Whether a footprint (and its clear zone) fits the room without clashing."""

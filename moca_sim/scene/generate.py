@@ -23,13 +23,15 @@ from moca_sim.errors import InvalidValueError
 from moca_sim.scene.floorplan import FloorPlan, Spot
 from moca_sim.scene.geometry import Rect, footprint, front_direction, to_world, yaw_matrix
 from moca_sim.scene.layout import Shell, make_shell
-from moca_sim.scene.spec import SPEC_VERSION, Instance, Light, SceneSpec
+from moca_sim.scene.spec import ROOM_SPEC_VERSION, Instance, Light, SceneSpec
 
 _ROOM_INDEX = {"Kitchen": 0, "LivingRoom": 1, "Bedroom": 2, "Bathroom": 3}
 #: Layouts drawn (each from its own sub-seed) until one holds every fixture the room requires.
 MAX_ATTEMPTS = 20
 #: How near the agent must be able to stand to the middle of a fixture's front (metres).
 REACH = 1.0
+#: Wall items that belong on an outside wall (in a house, never on a wall shared with another room).
+OUTSIDE_WALL_ITEMS = ("Window", "Blinds", "Curtains")
 #: How many small objects a room of each type holds, the required ones included, unless asked otherwise.
 OBJECTS_PER_ROOM = {"Kitchen": 34, "LivingRoom": 26, "Bedroom": 24, "Bathroom": 18}
 
@@ -108,6 +110,8 @@ class RoomBuilder:
         self.spots: dict[str, Spot] = {}
         self._ids: set[str] = set()
         self._shapes: dict[str, Shape] = {}
+        #: Walls shared with another room of a house: no window (nor blinds or curtains) hangs on them.
+        self.interior_sides: frozenset[int] = frozenset()
 
     # --- instances -------------------------------------------------------------------------
     def size_of(self, object_type: str) -> tuple[float, float, float]:
@@ -250,6 +254,9 @@ class RoomBuilder:
         """
         size = size or self.size_of(object_type)
         z0 = round(float(self.rng.uniform(*z_range)), 3)
+        if self.interior_sides and object_type in OUTSIDE_WALL_ITEMS:
+            sides = [s.index for s in self.shell.sides if s.index not in self.interior_sides
+                     and (sides is None or s.index in sides)]
         spot = self.pick(self.plan.wall_item_spots(size[0], size[1], z0, z0 + size[2], sides, below))
         if spot is None:
             return None
@@ -405,7 +412,7 @@ class RoomBuilder:
     def spec(self, seed: int, style_split: str) -> SceneSpec:
         """The finished SceneSpec."""
         return SceneSpec(
-            version=SPEC_VERSION,
+            version=ROOM_SPEC_VERSION,
             scene_id=scene_id(self.room_type, seed, style_split),
             room_type=self.room_type,
             seed=seed,

@@ -1,4 +1,4 @@
-"""Room shells: rectangular and L-shaped footprints of realistic sizes, walls and a door way."""
+"""Room shells: rectangular and L-shaped footprints of realistic sizes, walls and door ways."""
 
 from __future__ import annotations
 
@@ -59,7 +59,11 @@ class WallSide:
 
 @dataclass(frozen=True)
 class Shell:
-    """The empty room: footprint polygon, its walls, the door way and the notch of an L."""
+    """The empty room: footprint polygon, its walls, the door way and the notch of an L.
+
+    A room of a house may have more door ways (``extra_doors``: (side, offset) pairs) and its
+    walls the house's thickness.
+    """
 
     width: float
     depth: float
@@ -69,6 +73,13 @@ class Shell:
     door_side: int
     door_offset: float
     ceiling_height: float
+    extra_doors: tuple[tuple[int, float], ...] = ()
+    wall_thickness: float = WALL_THICKNESS
+
+    @property
+    def doors(self) -> tuple[tuple[int, float], ...]:
+        """Every door way, (side, offset along it)."""
+        return ((self.door_side, self.door_offset), *self.extra_doors)
 
     def inside(self, rect: Rect) -> bool:
         """Whether a rectangle lies within the footprint."""
@@ -80,19 +91,19 @@ class Shell:
         """Whether a point lies in the footprint at least ``margin`` from every wall."""
         return self.inside(Rect(x - margin, y - margin, x + margin, y + margin))
 
-    def door_clearance(self) -> Rect:
-        """The floor in front of the door way that must stay free."""
-        side = self.sides[self.door_side]
-        return side.band(self.door_offset - 0.15, self.door_offset + DOOR_WIDTH + 0.15, DOOR_CLEARANCE)
+    def door_clearance(self, door: tuple[int, float] | None = None) -> Rect:
+        """The floor in front of a door way (the first one unless told) that must stay free."""
+        side_index, offset = door or (self.door_side, self.door_offset)
+        side = self.sides[side_index]
+        return side.band(offset - 0.15, offset + DOOR_WIDTH + 0.15, DOOR_CLEARANCE)
 
     def walls(self) -> tuple[Wall, ...]:
-        """The SceneSpec walls, the door way as an opening in its wall."""
+        """The SceneSpec walls, the door ways as openings in their walls."""
         out = []
         for side in self.sides:
-            openings = (
-                (Opening(round(self.door_offset, 3), DOOR_WIDTH, DOOR_HEIGHT),) if side.index == self.door_side else ()
-            )
-            out.append(Wall(side.start, side.end, self.ceiling_height, WALL_THICKNESS, openings))
+            offsets = sorted(offset for index, offset in self.doors if index == side.index)
+            openings = tuple(Opening(round(offset, 3), DOOR_WIDTH, DOOR_HEIGHT) for offset in offsets)
+            out.append(Wall(side.start, side.end, self.ceiling_height, self.wall_thickness, openings))
         return tuple(out)
 
 
@@ -104,10 +115,10 @@ def make_shell(room_type: str, rng: np.random.Generator, scale: tuple[float, flo
     """
     (w0, w1), (d0, d1), p_l = ROOM_SIZES[room_type]
     lo, hi = scale
-    w, d = _grid(rng.uniform(w0 * lo, w1 * hi)), _grid(rng.uniform(d0 * lo, d1 * hi))
+    w, d = grid_length(rng.uniform(w0 * lo, w1 * hi)), grid_length(rng.uniform(d0 * lo, d1 * hi))
     notch = None
     if rng.random() < p_l:
-        a, b = _grid(rng.uniform(0.25, 0.4) * w), _grid(rng.uniform(0.25, 0.4) * d)
+        a, b = grid_length(rng.uniform(0.25, 0.4) * w), grid_length(rng.uniform(0.25, 0.4) * d)
         notch = Rect(w - a, d - b, w, d)
         polygon = ((0.0, 0.0), (w, 0.0), (w, d - b), (w - a, d - b), (w - a, d), (0.0, d))
     else:
@@ -121,6 +132,16 @@ def make_shell(room_type: str, rng: np.random.Generator, scale: tuple[float, flo
     return Shell(w, d, polygon, sides, notch, door_side, door_offset, height)
 
 
-def _grid(v: float) -> float:
+def rect_shell(width: float, depth: float, doors: tuple[tuple[int, float], ...], ceiling_height: float,
+               wall_thickness: float = WALL_THICKNESS) -> Shell:
+    """A rectangular room ``width × depth`` with its corner at the origin and door ways at ``doors``
+    ((side, offset) pairs; sides 0–3 run along y = 0, x = width, y = depth, x = 0, counter-clockwise)."""
+    polygon = ((0.0, 0.0), (width, 0.0), (width, depth), (0.0, depth))
+    sides = tuple(WallSide(i, polygon[i], polygon[(i + 1) % 4]) for i in range(4))
+    (side, offset), *extra = doors
+    return Shell(width, depth, polygon, sides, None, side, offset, ceiling_height, tuple(extra), wall_thickness)
+
+
+def grid_length(v: float) -> float:
     """Round a room extent to whole 0.25 m grid steps, so the grid fits the room exactly."""
     return float(round(v / 0.25) * 0.25)

@@ -69,7 +69,10 @@ def _edge_distance(polygon, x: float, y: float) -> float:
 
 
 def build_nav_grid(spec: SceneSpec, radius: float = AGENT_RADIUS, step: float = GRID_STEP) -> NavGrid:
-    """Compute the grid of standable positions connected to the room's centre."""
+    """Compute the grid of standable positions connected to the room's centre (a house's: to its first room's,
+    through the door ways: see :func:`house_nav_grid`)."""
+    if spec.rooms:
+        return house_nav_grid(spec, radius, step)
     obstacles = floor_obstacles(spec)
     xs = [p[0] for p in spec.footprint]
     ys = [p[1] for p in spec.footprint]
@@ -85,6 +88,88 @@ def build_nav_grid(spec: SceneSpec, radius: float = AGENT_RADIUS, step: float = 
     if not free:
         return NavGrid(step, ())
     cx, cy = (min(xs) + max(xs)) / 2, (min(ys) + max(ys)) / 2
+    start = min(sorted(free), key=lambda c: (c[0] * step - cx) ** 2 + (c[1] * step - cy) ** 2)
+    seen, queue = {start}, deque([start])
+    while queue:
+        i, j = queue.popleft()
+        for c in ((i + 1, j), (i - 1, j), (i, j + 1), (i, j - 1)):
+            if c in free and c not in seen:
+                seen.add(c)
+                queue.append(c)
+    return NavGrid(step, tuple(sorted(seen)))
+
+
+def wall_segments(spec: SceneSpec) -> np.ndarray:
+    """The inner faces of the walls at floor level, their door ways left out: (M, 2, 2) segment ends."""
+    out = []
+    for wall in spec.walls:
+        start, end = np.asarray(wall.start, dtype=float), np.asarray(wall.end, dtype=float)
+        length = float(np.linalg.norm(end - start))
+        along = (end - start) / length
+        a = 0.0
+        for op in sorted(wall.openings, key=lambda o: o.offset):
+            out.append((start + a * along, start + op.offset * along))
+            a = op.offset + op.width
+        out.append((start + a * along, end))
+    segments = np.array([s for s in out if np.linalg.norm(s[1] - s[0]) > 1e-9], dtype=float)
+    return segments.reshape(-1, 2, 2)
+
+
+def _segment_distance(points: np.ndarray, segments: np.ndarray) -> np.ndarray:
+    """The distance from each point (P, 2) to the nearest segment (M, 2, 2)."""
+    if not len(segments):
+        return np.full(len(points), np.inf)
+    p, q = segments[:, 0], segments[:, 1]
+    d = q - p
+    t = np.clip(np.einsum("pmk,mk->pm", points[:, None] - p[None], d) / np.einsum("mk,mk->m", d, d), 0.0, 1.0)
+    nearest = p[None] + t[..., None] * d[None]
+    return np.linalg.norm(points[:, None] - nearest, axis=2).min(axis=1)
+
+
+def _inside_any(points: np.ndarray, polygons) -> np.ndarray:
+    """Whether each point lies strictly inside one of the polygons (even-odd rule)."""
+    inside = np.zeros(len(points), dtype=bool)
+    x, y = points[:, 0], points[:, 1]
+    for polygon in polygons:
+        poly = np.asarray(polygon, dtype=float)
+        odd = np.zeros(len(points), dtype=bool)
+        for (x0, y0), (x1, y1) in zip(poly, np.roll(poly, -1, axis=0), strict=True):
+            crosses = (y0 > y) != (y1 > y)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                odd ^= crosses & (x < x0 + (y - y0) * (x1 - x0) / (y1 - y0))
+        inside |= odd
+    return inside
+
+
+def house_nav_grid(spec: SceneSpec, radius: float = AGENT_RADIUS, step: float = GRID_STEP) -> NavGrid:
+    """The grid of a house: positions inside a room or a door way's passage, ``radius`` clear of the walls'
+    inner faces (the openings left out) and of everything on the floor, connected to the first room's centre."""
+    xs = [p[0] for p in spec.footprint]
+    ys = [p[1] for p in spec.footprint]
+    ii, jj = np.meshgrid(np.arange(int(np.ceil(min(xs) / step)), int(np.floor(max(xs) / step)) + 1),
+                         np.arange(int(np.ceil(min(ys) / step)), int(np.floor(max(ys) / step)) + 1), indexing="ij")
+    cells = np.stack([ii.ravel(), jj.ravel()], axis=1)
+    points = cells * step
+    ok = _inside_any(points, [room.footprint for room in spec.rooms])
+    for door in spec.doorways:
+        x0, y0, x1, y1 = door.rect
+        ok |= (points[:, 0] >= x0 - 1e-9) & (points[:, 0] <= x1 + 1e-9) & (points[:, 1] >= y0 - 1e-9) & (
+            points[:, 1] <= y1 + 1e-9)
+    ok &= _segment_distance(points, wall_segments(spec)) >= radius
+    boxes = np.array([(r.x0, r.y0, r.x1, r.y1) for r in floor_obstacles(spec)], dtype=float).reshape(-1, 4)
+    for chunk in np.array_split(np.flatnonzero(ok), max(1, int(np.ceil(ok.sum() / 512)))):
+        if not len(chunk) or not len(boxes):
+            continue
+        px, py = points[chunk, 0, None], points[chunk, 1, None]
+        dx = np.maximum(np.maximum(boxes[None, :, 0] - px, px - boxes[None, :, 2]), 0.0)
+        dy = np.maximum(np.maximum(boxes[None, :, 1] - py, py - boxes[None, :, 3]), 0.0)
+        ok[chunk] &= (np.hypot(dx, dy) >= radius).all(axis=1)
+    free = {(int(i), int(j)) for i, j in cells[ok]}
+    if not free:
+        return NavGrid(step, ())
+    room = spec.rooms[0].footprint
+    cx = (min(p[0] for p in room) + max(p[0] for p in room)) / 2
+    cy = (min(p[1] for p in room) + max(p[1] for p in room)) / 2
     start = min(sorted(free), key=lambda c: (c[0] * step - cx) ** 2 + (c[1] * step - cy) ** 2)
     seen, queue = {start}, deque([start])
     while queue:

@@ -329,6 +329,13 @@ def _shower_door(room: RoomBuilder, tub: Instance) -> None:
             return
 
 
+def hallway(room: RoomBuilder) -> None:
+    """A house's hallway: its floor kept free to walk; paintings, light switches and a window on its walls."""
+    for name, z_range in (("Painting", (1.35, 1.55)), ("LightSwitch", (1.15, 1.25)), ("Painting", (1.35, 1.55)),
+                          ("Window", (0.95, 1.05)), ("LightSwitch", (1.15, 1.25)), ("Painting", (1.35, 1.55))):
+        room.place_on_wall(name, z_range)
+
+
 #: Fixtures a room of each type must have for its ALFRED task types.
 REQUIRED = {
     "Kitchen": {"CounterTop", "Cabinet", "Drawer", "Sink", "SinkBasin", "Faucet", "Stove", "StoveBurner", "StoveKnob",
@@ -339,4 +346,4 @@ REQUIRED = {
                  "ToiletPaperHanger", "GarbageCan", "Mirror"},
 }
 
-RECIPES = {"Kitchen": kitchen, "LivingRoom": living_room, "Bedroom": bedroom, "Bathroom": bathroom}
+RECIPES = {"Kitchen": kitchen, "LivingRoom": living_room, "Bedroom": bedroom, "Bathroom": bathroom, "Hallway": hallway}

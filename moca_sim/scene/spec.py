@@ -1,8 +1,13 @@
-"""SceneSpec: the plain, versioned, JSON-serialisable description of one room.
+"""SceneSpec: the plain, versioned, JSON-serialisable description of one room or one house.
 
 A SceneSpec is the source of truth: generation produces it as a pure function of its inputs,
 the MuJoCo model is derived from it (:mod:`moca_sim.scene.builder`), and a trajectory that
 names a SceneSpec and its hash can always be rebuilt exactly.
+
+A room is version 1. A house (:mod:`moca_sim.scene.house`) is version 2: the same fields, its
+``room_type`` is ``"House"``, ``rooms`` lists each room's name, type and footprint and
+``doorways`` the passages between them; a room's spec has neither field and is written exactly
+as version 1 always was (the same bytes, the same hash).
 
 Coordinates: metres, z up, the room's floor at z = 0. Yaw in degrees about +z; an instance's
 local front (+y) points along (−sin yaw, cos yaw).
@@ -23,7 +28,17 @@ from pathlib import Path
 from moca_sim.catalog.materials import MaterialSpec
 from moca_sim.errors import InvalidValueError, SpecError
 
-SPEC_VERSION = 1
+#: The version of a single room's spec (no ``rooms``, no ``doorways``), unchanged since it was first written.
+ROOM_SPEC_VERSION = 1
+#: The version of a house's spec: version 1's fields plus ``rooms`` and ``doorways``.
+HOUSE_SPEC_VERSION = 2
+#: The newest version this moca_sim writes; it reads every version in :data:`SPEC_VERSIONS`.
+SPEC_VERSION = HOUSE_SPEC_VERSION
+SPEC_VERSIONS = (ROOM_SPEC_VERSION, HOUSE_SPEC_VERSION)
+#: A house's ``room_type``; its rooms have the types in :data:`HOUSE_ROOM_TYPES`.
+HOUSE = "House"
+#: The types a room of a house may have: ALFRED's four and a hallway.
+HOUSE_ROOM_TYPES = ("Kitchen", "LivingRoom", "Bedroom", "Bathroom", "Hallway")
 #: The states an instance may start in (:attr:`Instance.state`); any other is unset, i.e. False.
 INITIAL_STATES = ("isOpen", "isToggled", "isDirty")
 #: The largest magnitude of any number in a SceneSpec (metres, degrees, ...); MuJoCo overflows long before inf.
@@ -93,8 +108,47 @@ class Instance:
 
 
 @dataclass(frozen=True)
+class Room:
+    """One room of a house: its name (``Bedroom 2``), its type (:data:`HOUSE_ROOM_TYPES`) and its floor polygon."""
+
+    name: str
+    room_type: str
+    footprint: tuple[tuple[float, float], ...]
+
+
+@dataclass(frozen=True)
+class Doorway:
+    """A passage between two rooms of a house through the openings in their walls.
+
+    ``side_a`` and ``side_b`` are the opening's two jambs on the footprint edge of ``rooms[0]``
+    and of ``rooms[1]``; the passage's floor is the rectangle they span.
+    """
+
+    rooms: tuple[str, str]
+    side_a: tuple[tuple[float, float], tuple[float, float]]
+    side_b: tuple[tuple[float, float], tuple[float, float]]
+
+    @property
+    def rect(self) -> tuple[float, float, float, float]:
+        """The passage's floor, ``(x0, y0, x1, y1)``."""
+        xs = [p[0] for p in (*self.side_a, *self.side_b)]
+        ys = [p[1] for p in (*self.side_a, *self.side_b)]
+        return (min(xs), min(ys), max(xs), max(ys))
+
+    @property
+    def width(self) -> float:
+        """The opening's width (m)."""
+        return math.dist(*self.side_a)
+
+
+@dataclass(frozen=True)
 class SceneSpec:
-    """A complete room: footprint, walls, materials, lights, fixtures and objects."""
+    """A complete room or house: footprint, walls, materials, lights, fixtures and objects.
+
+    A house's ``footprint`` is the rectangle around all its rooms, its ``walls`` each room's walls
+    in turn (each room closed by its own, the two walls between neighbours back to back), and
+    ``rooms`` and ``doorways`` say where each room lies and how they join.
+    """
 
     version: int
     scene_id: str
@@ -108,10 +162,21 @@ class SceneSpec:
     lights: tuple[Light, ...]
     fixtures: tuple[Instance, ...]
     objects: tuple[Instance, ...]
+    rooms: tuple[Room, ...] = ()
+    doorways: tuple[Doorway, ...] = ()
+
+    @property
+    def is_house(self) -> bool:
+        """Whether this is a house of rooms (version 2) rather than one room."""
+        return bool(self.rooms)
 
     def to_json(self) -> str:
-        """The canonical JSON text: the same scene always gives the same bytes."""
-        return json.dumps(dataclasses.asdict(self), sort_keys=True, indent=1)
+        """The canonical JSON text: the same scene always gives the same bytes (a room's has no ``rooms`` or
+        ``doorways``: the bytes version 1 always had)."""
+        data = dataclasses.asdict(self)
+        if not self.rooms and not self.doorways:
+            del data["rooms"], data["doorways"]
+        return json.dumps(data, sort_keys=True, indent=1)
 
     def hash(self) -> str:
         """SHA-256 of the canonical JSON, the scene's fingerprint in trajectory files."""
@@ -154,8 +219,18 @@ class SceneSpec:
         """Validate parsed JSON (a dict such as a trajectory file's ``scene.spec``) into a SceneSpec."""
         if not isinstance(data, dict):
             raise SpecError("<document>", "must be a JSON object")
-        if data.get("version") != SPEC_VERSION:
-            raise SpecError("version", f"is {data.get('version')!r}; this moca_sim reads version {SPEC_VERSION}")
+        version = data.get("version")
+        if isinstance(version, bool) or version not in SPEC_VERSIONS:
+            raise SpecError("version", f"is {version!r}; this moca_sim reads versions "
+                            f"{', '.join(map(str, SPEC_VERSIONS))} ({ROOM_SPEC_VERSION}: a room, "
+                            f"{HOUSE_SPEC_VERSION}: a house)")
+        if version == ROOM_SPEC_VERSION:
+            for key in ("rooms", "doorways"):
+                if key in data:
+                    raise SpecError(key, f"is a field of a house (version {HOUSE_SPEC_VERSION}), not of a room "
+                                    f"(version {ROOM_SPEC_VERSION})")
+        elif not data.get("rooms"):
+            raise SpecError("rooms", f"a house (version {HOUSE_SPEC_VERSION}) must list its rooms")
         spec = _load(SceneSpec, data, "")
         spec.check()
         return spec
@@ -168,7 +243,11 @@ class SceneSpec:
         from moca_sim.catalog.classes import ROOM_TYPES
         from moca_sim.catalog.materials import STYLE_SPLITS
 
-        if self.room_type not in ROOM_TYPES:
+        if self.rooms:
+            if self.room_type != HOUSE:
+                raise SpecError("room_type", f"a house's room_type is {HOUSE!r}, got {self.room_type!r}")
+            self._check_house()
+        elif self.room_type not in ROOM_TYPES:
             raise SpecError("room_type", f"{self.room_type!r} is not one of {', '.join(ROOM_TYPES)}")
         if self.style_split not in STYLE_SPLITS:
             raise SpecError("style_split", f"{self.style_split!r} is not one of {', '.join(STYLE_SPLITS)}")
@@ -196,6 +275,36 @@ class SceneSpec:
             for k, inst in enumerate(getattr(self, group)):
                 if inst.parent is not None and inst.parent not in ids:
                     raise SpecError(f"{group}[{k}].parent", f"{inst.parent!r} is not an objectId of this scene")
+
+    def _check_house(self) -> None:
+        """Check the rooms (unique names, known types, footprints within the house's) and the doorways
+        (between two of its rooms, openings of positive width)."""
+        names: set[str] = set()
+        for k, room in enumerate(self.rooms):
+            where = f"rooms[{k}]"
+            if not room.name or room.name in names:
+                raise SpecError(f"{where}.name", f"{room.name!r} must be a non-empty name no other room has")
+            names.add(room.name)
+            if room.room_type not in HOUSE_ROOM_TYPES:
+                raise SpecError(f"{where}.room_type",
+                                f"{room.room_type!r} is not one of {', '.join(HOUSE_ROOM_TYPES)}")
+            try:
+                _check_footprint(room.footprint)
+            except SpecError as exc:
+                raise SpecError(f"{where}.footprint", str(exc).split(": ", 1)[1]) from None
+            outside = [list(p) for p in room.footprint if not inside_polygon(self.footprint, *p)]
+            if outside:
+                raise SpecError(f"{where}.footprint", f"corners {outside} lie outside the house's footprint")
+        for k, door in enumerate(self.doorways):
+            where = f"doorways[{k}]"
+            unknown = [r for r in door.rooms if r not in names]
+            if unknown or door.rooms[0] == door.rooms[1]:
+                raise SpecError(f"{where}.rooms", f"{list(door.rooms)} must name two different rooms of "
+                                f"{sorted(names)}")
+            for side in ("side_a", "side_b"):
+                a, b = getattr(door, side)
+                if math.dist(a, b) <= 0:
+                    raise SpecError(f"{where}.{side}", f"the opening has no width: {list(a)} to {list(b)}")
 
     def _check_instance(self, inst: Instance, where: str, ids: set[str]) -> None:
         """Check one fixture or object; ``ids`` are the objectIds before it."""
@@ -231,6 +340,25 @@ class SceneSpec:
         missing = set(inst.style.values()) - set(self.materials)
         if missing:
             raise SpecError(f"{where}.style", f"names materials {sorted(missing)} that are not in materials")
+
+
+def room_material(room: int, name: str) -> str:
+    """The name of the material ``name`` of a house's room number ``room`` (``room2/floor``)."""
+    return f"room{room}/{name}"
+
+
+def room_at(spec: SceneSpec, x: float, y: float) -> int:
+    """The index of the house's room whose footprint holds ``(x, y)``, else of the first room of the door way
+    whose passage holds it, else −1 (a room's spec has no rooms: always −1)."""
+    for k, room in enumerate(spec.rooms):
+        if inside_polygon(room.footprint, x, y):
+            return k
+    names = [room.name for room in spec.rooms]
+    for door in spec.doorways:
+        x0, y0, x1, y1 = door.rect
+        if x0 - EDGE_TOL <= x <= x1 + EDGE_TOL and y0 - EDGE_TOL <= y <= y1 + EDGE_TOL:
+            return names.index(door.rooms[0])
+    return -1
 
 
 def polygon_area(polygon: tuple[tuple[float, float], ...]) -> float:

@@ -16,7 +16,9 @@ import numpy as np
 from moca_sim.errors import InvalidValueError, RenderingError
 from moca_sim.gl import offscreen_failure_hint
 from moca_sim.scene.builder import GROUP_CEILING, BuiltScene
-from moca_sim.scene.spec import SceneSpec
+from moca_sim.scene.geometry import footprint
+from moca_sim.scene.portals import FULL, boxes_in_sight, portals, rooms_at, sight
+from moca_sim.scene.spec import SceneSpec, room_at
 
 
 @dataclass(frozen=True)
@@ -44,6 +46,154 @@ def set_look(model: mujoco.MjModel, multisamples: int, curve_slices: int, curve_
     quality.offsamples, quality.numslices, quality.numstacks = multisamples, curve_slices, curve_stacks
 
 
+#: The geom group culled geoms are moved to while a frame is drawn (:class:`RoomCulling`): never drawn.
+GROUP_CULLED = 5
+#: How many lights MuJoCo's renderer lights a frame with (OpenGL's fixed pipeline), its headlight included:
+#: lights after these in the scene are silently left out.
+MAX_GL_LIGHTS = 8
+#: Directions (radians) added either side of a frame's horizontal field of view before rooms are culled by it.
+CULL_MARGIN = 0.05
+
+
+class RoomCulling:
+    """What a frame of a house need not draw: what the camera cannot see through walls and door ways.
+
+    :func:`moca_sim.scene.portals.sight` says, from the camera's position and the directions its
+    frustum spans on the floor plan, which rooms' walls, floors and ceilings may be seen and along
+    which directions into each room; an instance is drawn when its floor-plan box (grown by the
+    reach of its doors and drawers) lies along one of them, a free object where it is now (an apple
+    carried into the hallway is drawn there). The lights of rooms it does not see into are left out
+    (walls would stop their light; MuJoCo's passes through walls), and if more lights remain than
+    MuJoCo draws (:data:`MAX_GL_LIGHTS`), the directional ones, then those of the camera's room,
+    then the nearest are kept, so that the room the camera is in is always lit.
+    While a frame's scene is made, culled geoms are moved to :data:`GROUP_CULLED` and culled lights
+    switched off; afterwards the model is as it was.
+    """
+
+    def __init__(self, built: BuiltScene):
+        model, spec = built.model, built.spec
+        self.spec = spec
+        self.ways = portals(spec)
+        self.geom_room = built.geom_room
+        self.geom_instance = built.geom_instance
+        self.light_room = built.light_room
+        self.directional = model.light_type == mujoco.mjtLightType.mjLIGHT_DIRECTIONAL
+        self.inst_room = np.array([room_at(spec, *inst.pos[:2]) for inst in spec.instances], dtype=np.int64)
+        moving = {j.object_id for j in built.joints}
+        boxes = []
+        for inst in spec.instances:
+            r = footprint(inst.pos, inst.yaw, inst.size)
+            reach = max(inst.size[:2]) if inst.object_id in moving else 0.05  # a door swings out by its width
+            boxes.append((r.x0 - reach, r.y0 - reach, r.x1 + reach, r.y1 + reach))
+        self.boxes = np.array(boxes, dtype=float).reshape(-1, 4)
+        free = [built.instance_index(oid) for oid in built.free_qpos]
+        self.free = np.array(free, dtype=np.int64)
+        self.free_roots = np.array([built.root_body[oid] for oid in built.free_qpos], dtype=np.int64)
+        self.free_reach = np.array([math.hypot(*spec.instances[k].size[:2]) / 2 + 0.05 for k in free])
+        self.rects = np.array([(min(p[0] for p in r.footprint), min(p[1] for p in r.footprint),
+                                max(p[0] for p in r.footprint), max(p[1] for p in r.footprint)) for r in spec.rooms])
+        self.fixed = np.setdiff1d(np.arange(len(spec.instances)), self.free)
+        self.shell = self.geom_instance < 0
+        self._sight: dict[tuple, tuple] = {}
+        self._static: dict[tuple, tuple] = {}
+
+    @staticmethod
+    def _key(view: View, fovy: float, aspect: float) -> tuple:
+        return (round(view.eye[0], 4), round(view.eye[1], 4), round(view.yaw, 3), round(view.pitch, 3), fovy, aspect)
+
+    def sight(self, view: View, fovy: float, aspect: float):
+        """(rooms the camera is in, rooms whose walls it may see, arcs along which it sees into each room)."""
+        key = self._key(view, fovy, aspect)
+        if key not in self._sight:
+            if len(self._sight) > 4096:
+                self._sight.clear()
+            x, y = view.eye[:2]
+            walls, arcs = sight(self.spec, x, y, frustum_arc(view, fovy, aspect), self.ways)
+            self._sight[key] = (frozenset(rooms_at(self.spec, x, y)), walls, arcs)
+        return self._sight[key]
+
+    def room_of_points(self, xy: np.ndarray) -> np.ndarray:
+        """The room each floor point (N, 2) is in (−1 between rooms)."""
+        r = self.rects
+        inside = ((xy[:, None, 0] >= r[None, :, 0]) & (xy[:, None, 0] <= r[None, :, 2])
+                  & (xy[:, None, 1] >= r[None, :, 1]) & (xy[:, None, 1] <= r[None, :, 3]))
+        return np.where(inside.any(axis=1), inside.argmax(axis=1), -1)
+
+    def hidden(self, data: mujoco.MjData, view: View, fovy: float, aspect: float) -> tuple[np.ndarray, np.ndarray]:
+        """The geoms a frame from ``view`` need not draw (a boolean per geom) and the rooms whose lights light it
+        (a boolean per room, then True for the house's own, room −1): those it sees into."""
+        key = self._key(view, fovy, aspect)
+        if key not in self._static:
+            if len(self._static) > 256:
+                self._static.clear()
+            _, walls, arcs = self.sight(view, fovy, aspect)
+            rooms = np.zeros(len(self.rects) + 1, dtype=bool)  # the last entry: room −1, the house's own
+            rooms[list(walls)] = True
+            rooms[-1] = True
+            lit = np.zeros_like(rooms)  # the rooms it sees into, whose lights light what it sees
+            lit[list(arcs)] = True
+            lit[-1] = True
+            seen = np.ones(len(self.inst_room) + 1, dtype=bool)  # the last entry: geoms of no instance
+            seen[self.fixed] = boxes_in_sight(view.eye[0], view.eye[1], self.boxes[self.fixed],
+                                              self.inst_room[self.fixed], arcs)
+            self._static[key] = (lit, seen, np.where(self.shell, rooms[self.geom_room], True))
+        lit, seen, shell_visible = self._static[key]
+        if len(self.free):
+            _, _, arcs = self.sight(view, fovy, aspect)
+            seen = seen.copy()
+            xy = data.xpos[self.free_roots, :2]
+            boxes = np.c_[xy - self.free_reach[:, None], xy + self.free_reach[:, None]]
+            seen[self.free] = boxes_in_sight(view.eye[0], view.eye[1], boxes, self.room_of_points(xy), arcs)
+        visible = shell_visible & seen[self.geom_instance]
+        return ~visible, lit
+
+    @contextmanager
+    def applied(self, model: mujoco.MjModel, data: mujoco.MjData, view: View, fovy: float, aspect: float):
+        """Within the block, what the camera cannot see is hidden and the lights of rooms it does not see into
+        are off."""
+        hide, rooms = self.hidden(data, view, fovy, aspect)
+        here = self.sight(view, fovy, aspect)[0]
+        groups, active = model.geom_group.copy(), model.light_active.copy()
+        model.geom_group[hide] = GROUP_CULLED
+        lit = np.flatnonzero(active.astype(bool) & rooms[self.light_room])
+        budget = MAX_GL_LIGHTS - int(bool(model.vis.headlight.active))
+        if len(lit) > budget:
+            far = np.linalg.norm(data.light_xpos[lit] - np.asarray(view.eye), axis=1)
+            elsewhere = ~np.isin(self.light_room[lit], list(here))
+            lit = lit[np.lexsort((far, elsewhere, ~self.directional[lit]))[:budget]]
+        model.light_active[:] = 0
+        model.light_active[lit] = active[lit]
+        try:
+            yield
+        finally:
+            model.geom_group[:] = groups
+            model.light_active[:] = active
+
+
+def frustum_arc(view: View, fovy: float, aspect: float) -> tuple[float, float]:
+    """The directions on the floor plan (radians, ``lo <= hi``) a pinhole camera at ``view`` can see with vertical
+    field of view ``fovy`` degrees and frames ``aspect`` times as wide as high: the span of its four corner rays'
+    directions, :data:`CULL_MARGIN` wider either side; every direction if it sees straight down or up."""
+    half_v = math.radians(fovy) / 2
+    if abs(view.pitch) + math.degrees(half_v) >= 89.0:
+        return FULL
+    yaw, pitch = math.radians(view.yaw), math.radians(view.pitch)
+    forward = np.array([math.cos(pitch) * math.cos(yaw), math.cos(pitch) * math.sin(yaw), -math.sin(pitch)])
+    right = np.array([math.sin(yaw), -math.cos(yaw), 0.0])
+    up = np.cross(right, forward)
+    tv = math.tan(half_v)
+    th = tv * aspect
+    turns = []
+    for sx in (-1.0, 1.0):
+        for sy in (-1.0, 1.0):
+            d = forward + sx * th * right + sy * tv * up
+            turns.append((math.atan2(d[1], d[0]) - yaw + math.pi) % (2 * math.pi) - math.pi)
+    lo, hi = min(turns), max(turns)
+    if hi - lo >= math.pi:
+        return FULL
+    return (yaw + lo - CULL_MARGIN, yaw + hi + CULL_MARGIN)
+
+
 class SceneRenderer:
     """Renders built scenes at a fixed frame size, in :data:`FAST_LOOK` unless told otherwise.
 
@@ -53,12 +203,17 @@ class SceneRenderer:
     (anti-aliasing) and the slices and stacks MuJoCo draws spheres, capsules and cylinders with are
     fixed when that render context is made, so they are arguments here. Frames are drawn exactly as
     ``mujoco.Renderer`` draws them.
+
+    In a house, a view draws only the rooms it can see (:class:`RoomCulling`; ``cull=False`` draws
+    every room); the top-down view draws them all.
     """
 
     def __init__(self, built: BuiltScene, width: int = 300, height: int = 300, shadows: bool = False,
                  multisamples: int = FAST_LOOK["multisamples"], curve_slices: int = FAST_LOOK["curve_slices"],
-                 curve_stacks: int = FAST_LOOK["curve_stacks"]):
-        self.width, self.height, self.shadows = width, height, shadows
+                 curve_stacks: int = FAST_LOOK["curve_stacks"], cull: bool = True):
+        self.width, self.height, self.shadows, self.cull = width, height, shadows, cull
+        self._view: View | None = None
+        self._culling: RoomCulling | None = None
         self._quality = (multisamples, curve_slices, curve_stacks)
         self.option = mujoco.MjvOption()
         self.camera = mujoco.MjvCamera()
@@ -90,6 +245,7 @@ class SceneRenderer:
         self._context.readDepthMap = mujoco.mjtDepthMap.mjDEPTH_ZEROFAR
         self.scene = mujoco.MjvScene(model, maxgeom=2 * model.ngeom + 100)
         self.built = built
+        self._culling = RoomCulling(built) if built.geom_room is not None else None
 
     def __enter__(self) -> SceneRenderer:
         return self
@@ -118,10 +274,17 @@ class SceneRenderer:
         self.camera.lookat[:] = np.asarray(view.eye) + forward
         self.camera.azimuth = view.yaw
         self.camera.elevation = -view.pitch
+        self._view = view
 
     def _update(self, data: mujoco.MjData) -> None:
-        mujoco.mjv_updateScene(self.built.model, data, self.option, None, self.camera, mujoco.mjtCatBit.mjCAT_ALL,
-                               self.scene)
+        model = self.built.model
+        if self._culling is not None and self.cull and self._view is not None:
+            with self._culling.applied(model, data, self._view, model.vis.global_.fovy, self.width / self.height):
+                mujoco.mjv_updateScene(model, data, self.option, None, self.camera, mujoco.mjtCatBit.mjCAT_ALL,
+                                       self.scene)
+        else:
+            mujoco.mjv_updateScene(model, data, self.option, None, self.camera, mujoco.mjtCatBit.mjCAT_ALL,
+                                   self.scene)
         self.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = self.shadows
 
     def _draw(self, rgb: np.ndarray | None, depth: np.ndarray | None) -> None:
@@ -221,6 +384,7 @@ class SceneRenderer:
         :func:`top_down_frame`'s extent; the model's own fovy is restored afterwards.
         """
         cx, cy, extent = top_down_frame(self.built.spec)
+        self._view = None  # the whole house, not what a camera in it sees
         self.camera.orthographic = 1
         self.camera.lookat[:] = [cx, cy, 0.0]
         self.camera.distance = TOP_DOWN_DISTANCE

@@ -1,8 +1,12 @@
-"""Pictures of a generated scene: a labelled top-down map and a few egocentric views."""
+"""Pictures of a generated scene: a labelled top-down map and a few egocentric views.
+
+A house's map (:func:`house_map`) names each room at its centre.
+"""
 
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
 import cv2
@@ -33,6 +37,33 @@ def top_down_map(renderer: SceneRenderer, data: mujoco.MjData, grid: NavGrid | N
     return img
 
 
+def room_label(name: str) -> str:
+    """A room's name as the map writes it: ``LivingRoom 2`` -> ``Living room 2``."""
+    words = re.sub(r"(?<=[a-z])(?=[A-Z])", " ", name).split(" ")
+    return " ".join([words[0], *(w.lower() if w.isalpha() else w for w in words[1:])])
+
+
+def house_map(renderer: SceneRenderer, data: mujoco.MjData, grid: NavGrid | None = None,
+              labels: bool = True) -> np.ndarray:
+    """The top-down view of a house (every room drawn) with the navigation grid and each room's name at its
+    centre, white on a dark outline so that it reads over any floor."""
+    img = np.ascontiguousarray(top_down_map(renderer, data, grid))
+    if not labels:
+        return img
+    size = img.shape[0]
+    scale = max(0.35, size / 1400)
+    thick = max(1, round(size / 600))
+    for room in renderer.built.spec.rooms:
+        xs, ys = [p[0] for p in room.footprint], [p[1] for p in room.footprint]
+        col, row = world_to_topdown(renderer.built, size, (min(xs) + max(xs)) / 2, (min(ys) + max(ys)) / 2)
+        text = room_label(room.name)
+        (w, h), _ = cv2.getTextSize(text, cv2.FONT_HERSHEY_SIMPLEX, scale, thick)
+        origin = (col - w // 2, row + h // 2)
+        cv2.putText(img, text, origin, cv2.FONT_HERSHEY_SIMPLEX, scale, (20, 20, 20), thick + 2, cv2.LINE_AA)
+        cv2.putText(img, text, origin, cv2.FONT_HERSHEY_SIMPLEX, scale, (255, 255, 255), thick, cv2.LINE_AA)
+    return img
+
+
 def ego_views(built: BuiltScene, grid: NavGrid, count: int, rng: np.random.Generator) -> list[View]:
     """Egocentric viewpoints on the grid, each looking at a fixture from where it can be seen."""
     fixtures = [i for i in built.spec.fixtures if i.parent is None and i.pos[2] < 0.3]
@@ -50,11 +81,13 @@ def ego_views(built: BuiltScene, grid: NavGrid, count: int, rng: np.random.Gener
 
 def write_scene_pictures(built: BuiltScene, data: mujoco.MjData, grid: NavGrid, out: Path, views: int = 3,
                          size: int = 300, shadows: bool = False, seed: int = 0) -> list[Path]:
-    """Write ``topdown.png`` and ``ego_<k>.png`` for a settled scene; return the paths."""
+    """Write ``topdown.png`` (a house's with its rooms' names) and ``ego_<k>.png`` for a settled scene; return
+    the paths."""
     out.mkdir(parents=True, exist_ok=True)
     paths = []
     with SceneRenderer(built, 2 * size, 2 * size, shadows=shadows) as big:
-        paths.append(_save(out / "topdown.png", top_down_map(big, data, grid)))
+        top = house_map(big, data, grid) if built.spec.rooms else top_down_map(big, data, grid)
+        paths.append(_save(out / "topdown.png", top))
     with SceneRenderer(built, size, size, shadows=shadows) as renderer:
         for k, view in enumerate(ego_views(built, grid, views, np.random.default_rng(seed))):
             paths.append(_save(out / f"ego_{k}.png", renderer.rgb(data, view)))
