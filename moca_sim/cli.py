@@ -154,15 +154,54 @@ def cmd_demo(args: argparse.Namespace) -> int:
     return 0
 
 
+#: The task families ``moca-sim generate`` and ``moca-sim eval`` know (``--task-family``).
+DATASET_FAMILIES = ("alfred", "navigation")
+#: Flags of one family's datasets that the other's refuse, by family.
+_FAMILY_FLAGS = {
+    "alfred": {"depth": "--depth", "instance_masks": "--instance-masks", "distractors": "--distractors",
+               "target_copies": "--target-copies", "room_scale": "--room-scale"},
+    "navigation": {"rooms": "--rooms", "frames": "--frames"},
+}
+
+
+def _check_family(args: argparse.Namespace) -> str:
+    """``--task-family`` if it is one the verb knows, and no flag of the other family given with it."""
+    from moca_sim.errors import InvalidValueError, check_choice
+
+    check_choice("task family (--task-family)", args.task_family, DATASET_FAMILIES)
+    for other, flags in _FAMILY_FLAGS.items():
+        if other == args.task_family:
+            continue
+        given = [flag for name, flag in flags.items() if getattr(args, name, None) not in (None, False)]
+        if given:
+            raise InvalidValueError(f"{', '.join(given)} {'is' if len(given) == 1 else 'are'} for --task-family "
+                                    f"{other} datasets, not {args.task_family}")
+    return args.task_family
+
+
 def cmd_generate(args: argparse.Namespace) -> int:
     from moca_sim.data.generate import GenerationOptions, format_summary, generate_dataset
     from moca_sim.data.splits import parse_scene_seeds
     from moca_sim.tasks.episode import Difficulty
 
+    counts = {split: getattr(args, split) for split in SPLITS}
+    if _check_family(args) == "navigation":
+        from moca_sim.data.navigation import (
+            NavigationOptions,
+            format_navigation_summary,
+            generate_navigation_dataset,
+        )
+
+        options = NavigationOptions(4 if args.rooms is None else args.rooms, args.frames, args.size, args.size,
+                                    scene_seeds=parse_scene_seeds(args.scene_seeds))
+        summary = generate_navigation_dataset(args.out, counts, args.workers, options, progress=not args.quiet,
+                                              backend=args.backend, address=args.address)
+        print(format_navigation_summary(summary))
+        print(f"dataset in {Path(args.out).resolve()} (summary.json, splits.json, progress.jsonl)")
+        return 0 if not summary["failed"] else 1
     options = GenerationOptions(args.size, args.size, args.depth, args.instance_masks,
                                 parse_scene_seeds(args.scene_seeds),
                                 Difficulty.parse(args.distractors, args.target_copies, args.room_scale))
-    counts = {split: getattr(args, split) for split in SPLITS}
     summary = generate_dataset(args.out, counts, args.workers, options, progress=not args.quiet, backend=args.backend,
                                address=args.address)
     print(format_summary(summary))
@@ -202,14 +241,42 @@ def cmd_catalog(args: argparse.Namespace) -> int:
 
 
 def cmd_eval(args: argparse.Namespace) -> int:
+    from moca_sim.data.generate import dataset_family
+    from moca_sim.errors import InvalidValueError
     from moca_sim.eval.runner import EvalSettings, evaluate, results_table
 
+    family = _check_family(args)
+    recorded = dataset_family(args.data)
+    if recorded is not None and recorded != family:
+        raise InvalidValueError(f"{args.data} is a dataset of the {recorded} task family: "
+                                f"give --task-family {recorded}")
+    if family == "navigation":
+        return _eval_navigation(args)
     checkpoint = None if args.checkpoint is None else str(Path(args.checkpoint).resolve())
-    settings = EvalSettings(args.agent, str(Path(args.data)), args.split, args.seed, args.annotation, checkpoint,
-                            args.subgoals)
+    settings = EvalSettings(args.agent, str(Path(args.data)), args.split, args.seed,
+                            0 if args.annotation is None else args.annotation, checkpoint, args.subgoals)
     summary = evaluate(settings, args.out, args.workers, args.max_episodes, progress=not args.quiet,
                        backend=args.backend, address=args.address)
     print(results_table(summary))
+    run = summary["this_run"]
+    print(f"{run['episodes']} episodes in {run['seconds']} s with {run['workers']} worker(s)"
+          f"{' on Ray' if run['backend'] == 'ray' else ''} "
+          f"({run['episodes_per_minute']} per minute), {run['errors']} errors; results in {Path(args.out).resolve()}")
+    return 0 if not run["errors"] and not summary["missing"] else 1
+
+
+def _eval_navigation(args: argparse.Namespace) -> int:
+    from moca_sim.errors import InvalidValueError
+    from moca_sim.eval.navigation import NavigationEvalSettings, evaluate_navigation_dataset, navigation_results_table
+
+    given = [flag for flag, value in (("--checkpoint", args.checkpoint), ("--annotation", args.annotation),
+                                      ("--subgoals", args.subgoals)) if value not in (None, False)]
+    if given:
+        raise InvalidValueError(f"{', '.join(given)}: for --task-family alfred evaluations, not navigation")
+    settings = NavigationEvalSettings(args.agent, str(Path(args.data)), args.split, args.seed)
+    summary = evaluate_navigation_dataset(settings, args.out, args.workers, args.max_episodes, progress=not args.quiet,
+                                          backend=args.backend, address=args.address)
+    print(navigation_results_table(summary))
     run = summary["this_run"]
     print(f"{run['episodes']} episodes in {run['seconds']} s with {run['workers']} worker(s)"
           f"{' on Ray' if run['backend'] == 'ray' else ''} "
@@ -279,19 +346,30 @@ def parser() -> argparse.ArgumentParser:
     p = verbs.add_parser("generate", help="generate a dataset of expert demonstrations in ALFRED's format",
                          description="Generate expert demonstrations with language into --out in ALFRED's layout "
                          "(<split>/<task>-<Object>-<Mrecep>-<Parent>-<scene>/trial_*/traj_data.json and raw_images/). "
-                         "Every saved demonstration has been replayed to its goal from its actions and masks. Trial k "
-                         "of a split always gives the same files; an interrupted run resumes where it stopped.")
+                         "Every saved demonstration has been replayed to its goal from its actions and masks. With "
+                         "--task-family navigation: R2R/CVDN-like navigation episodes "
+                         "(<split>/nav_<split>_<index>/episode.json, the scenes in scenes/), each "
+                         "reference path walked to its goal before it is saved. Trial k of a split always gives the "
+                         "same files; an interrupted run resumes where it stopped.")
     p.add_argument("--out", required=True, help="dataset folder (created, or resumed if it exists)")
+    p.add_argument("--task-family", default="alfred", metavar="|".join(DATASET_FAMILIES),
+                   help="alfred: ALFRED's expert demonstrations (default); navigation: R2R/CVDN-like navigation "
+                   "episodes in houses or rooms, one folder per episode (docs/datasets.md)")
     for split in SPLITS:
         p.add_argument(
             f"--{split.replace('_', '-')}",
             type=int,
             default=0,
             metavar="N",
-            help=f"number of {split} trials (default 0)",
+            help=f"number of {split} trials or episodes (default 0)",
         )
     _backend_args(p)
     p.add_argument("--size", type=int, default=300, help="frame size in pixels (default 300, ALFRED's)")
+    p.add_argument("--rooms", type=int, default=None,
+                   help="navigation: 1 for single rooms, or 2 to 8 for houses of that many rooms, hallway included "
+                   "(default 4)")
+    p.add_argument("--frames", action="store_true",
+                   help="navigation: also write the RGB frames along each reference path (rgb/; off by default)")
     p.add_argument("--depth", action="store_true", help="also write depth_images/ (uint16 millimetres)")
     p.add_argument(
         "--instance-masks", action="store_true", help="also write instance_masks/ (uint16, k+1 = scene.object_ids[k])"
@@ -342,11 +420,17 @@ def parser() -> argparse.ArgumentParser:
         "rules (1000 steps, 10 failed actions, Stop ends the episode) and write episodes.jsonl (one record "
         "per episode), summary.json and results.md (task and goal-condition success, path-length weighted, "
         "per task type) into --out. With --subgoals, ALFRED's subgoal evaluation (the expert up to each "
-        "subgoal, then the agent) with navigation metrics for GotoLocation. An interrupted run resumes.",
+        "subgoal, then the agent) with navigation metrics for GotoLocation. With --task-family navigation, "
+        "a navigation dataset's episodes (up to 200 steps, Stop ends them) with the navigation metrics per task "
+        "type. An interrupted run resumes.",
     )
+    p.add_argument("--task-family", default="alfred", metavar="|".join(DATASET_FAMILIES),
+                   help="alfred: ALFRED's tasks and metrics (default); navigation: a navigation dataset's episodes "
+                   "with the navigation metrics (SR with its Wilson interval, OSR, SPL, NE, goal progress, nDTW, SDTW)")
     p.add_argument("--agent", required=True,
                    help=f"an installed agent ({', '.join(plugins.installed(plugins.AGENTS))}; trained ones need "
-                   "--checkpoint) or package.module:factory")
+                   "--checkpoint) or package.module:factory; with --task-family navigation: shortest-path, random "
+                   "or package.module:factory")
     p.add_argument(
         "--checkpoint", help="a trained agent's checkpoint (moca-sim train moca|seq2seq --out DIR: DIR/checkpoint.pt)"
     )
@@ -356,7 +440,8 @@ def parser() -> argparse.ArgumentParser:
     _backend_args(p)
     p.add_argument("--seed", type=int, default=0, help="the agent's seed (default 0)")
     p.add_argument(
-        "--annotation", type=int, default=0, help="which of a trial's language annotations the agent gets (default 0)"
+        "--annotation", type=int, default=None,
+        help="which of a trial's language annotations the agent gets (default 0)"
     )
     p.add_argument("--max-episodes", type=int, default=None, help="evaluate only the first N trials of the split")
     p.add_argument("--subgoals", action="store_true", help="subgoal evaluation instead of whole tasks")

@@ -59,7 +59,9 @@ def run_jobs(fn: Callable, jobs: list, workers: int | None, initializer: Callabl
     check_backend(backend)
     if backend == "ray":
         if jobs:
-            yield from _run_ray(fn, jobs, worker_count(workers, backend, address), initializer, initargs, lost)
+            count = worker_count(workers, backend, address)
+            connect_ray(address)  # worker_count connects only when it has to count the cluster's CPUs
+            yield from _run_ray(fn, jobs, count, initializer, initargs, lost)
         return
     workers = 1 if workers is None else workers
     if workers == 1 or len(jobs) <= 1:

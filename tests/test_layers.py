@@ -5,7 +5,7 @@ from pathlib import Path
 
 PACKAGE = Path(__file__).parents[1] / "moca_sim"
 #: Bottom to top, as docs/architecture.md draws them.
-LAYERS = ("catalog", "scene", "sim", "tasks", "expert", "language", "dialog", "data", "eval", "envs", "viz")
+LAYERS = ("catalog", "scene", "arm", "sim", "tasks", "expert", "language", "dialog", "data", "eval", "envs", "viz")
 
 
 def imported_layers(path: Path) -> set[tuple[int, str]]:

@@ -111,3 +111,13 @@ def test_more_workers_than_cpus_runs_on_those_that_start(capfd):
 
     assert sorted(run_jobs(abs, [-1, -2, -3, -4], 3, backend="ray")) == [1, 2, 3, 4]
     assert "the others start when nodes join" in capfd.readouterr().err
+
+
+def test_given_workers_and_no_connection_yet_it_connects_itself():
+    """--workers N skips counting the cluster's CPUs, which is where a run used to connect: it must still connect."""
+    import math
+
+    from moca_sim.jobs import run_jobs
+
+    ray.shutdown()
+    assert sorted(run_jobs(math.sqrt, [4.0, 9.0], 2, backend="ray")) == [2.0, 3.0]

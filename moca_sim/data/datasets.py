@@ -23,7 +23,7 @@ from moca_sim.catalog import CLASSES
 from moca_sim.data.alfred_format import Image, read_traj
 from moca_sim.data.splits import SPLITS, TEST_SPLITS, check_split
 from moca_sim.errors import InvalidValueError, UnknownNameError
-from moca_sim.language.vocab import STOP, Vocab, language_tokens
+from moca_sim.language.vocab import SEG, STOP, Vocab, language_tokens, tokenize
 from moca_sim.sim.actions import ALFRED_NAMES, INTERACTION
 from moca_sim.sim.slicing import class_of
 
@@ -222,3 +222,110 @@ class FrameDataset(Dataset):
             "classes": torch.tensor([class_index(oid) for oid in object_ids], dtype=torch.long),
             "path": str(frame_path),
         }
+
+
+# --- navigation episodes (moca-sim generate --task-family navigation) --------------------------
+#: The instruction styles :class:`NavigationDataset` serves: R2R-like routes, REVERIE-like goal descriptions,
+#: CVDN-like hints with their dialog history.
+NAVIGATION_STYLES = ("r2r", "reverie", "cvdn")
+_NAVIGATION_FIELDS = ("instruction", "dialog", "actions", "cells", "frames")
+
+
+def navigation_texts(record: dict) -> list[str]:
+    """Every text of a navigation record: its instructions, goal descriptions, hint and dialog messages."""
+    return [*record["instructions"], *record["goal_descriptions"], record["hint"],
+            *(turn["message"] for turn in record["dialog_history"])]
+
+
+def build_navigation_vocab(root: str | Path, split: str = "train") -> Vocab:
+    """The word vocabulary of every text of a navigation split (:func:`navigation_texts`)."""
+    from moca_sim.data.navigation import navigation_records
+
+    return Vocab.build(text for record in navigation_records(root, split) for text in navigation_texts(record))
+
+
+class NavigationDataset(Dataset):
+    """Navigation episodes of a split, for training a navigator: one item per (episode, instruction) for the
+    ``r2r`` and ``reverie`` styles (three each, as R2R's paths), one per episode for ``cvdn``.
+
+    An item is a dict of:
+
+    - ``instruction`` long [L]: the route instruction, the goal description, or the CVDN hint, ``<<goal>>``-free
+      words;
+    - ``dialog`` long [D]: with ``cvdn``, each recorded exchange's question words, its answer's, then ``<<seg>>``
+      (empty for the other styles);
+    - ``actions`` long [T+1]: the reference path's actions as :data:`ACTION_VOCAB` indices, the last ``<<stop>>``;
+    - ``cells`` long [T+1, 2]: the grid cell before each action;
+    - ``frames`` uint8 [T+1, 3, H, W]: the view before each action (only with ``frames=True``, from a dataset
+      generated with ``--frames``);
+    - ``id``, ``scan``, ``task_type``, ``text`` (the instruction's text), ``distance`` (m) and ``path`` (the folder).
+
+    Test splits carry no reference path, so they are refused.
+    """
+
+    def __init__(self, root: str | Path, split: str, vocab: Vocab, style: str = "r2r", frames: bool = False):
+        from moca_sim.data.navigation import episode_dirs, read_navigation_record
+        from moca_sim.errors import check_choice
+
+        if split in TEST_SPLITS:
+            raise InvalidValueError(f"split {split!r} is a test split: it carries no reference paths to train on")
+        check_choice("instruction style", style, NAVIGATION_STYLES)
+        self.vocab, self.style, self.frames = vocab, style, frames
+        self.items: list[tuple[Path, int]] = []
+        for folder in episode_dirs(root, split):
+            record = read_navigation_record(folder)
+            if frames and not record["frames"]:
+                raise InvalidValueError(f"{folder} has no frames: generate the dataset with --frames, or pass "
+                                        "frames=False")
+            n = 1 if style == "cvdn" else len(record["instructions" if style == "r2r" else "goal_descriptions"])
+            self.items += [(folder, k) for k in range(n)]
+
+    def __len__(self) -> int:
+        return len(self.items)
+
+    def _words(self, text: str) -> torch.Tensor:
+        return torch.tensor(self.vocab.encode(tokenize(text)), dtype=torch.long)
+
+    def __getitem__(self, i: int) -> dict:
+        from moca_sim.data.navigation import read_navigation_record, record_episode
+
+        folder, k = self.items[i]
+        record = read_navigation_record(folder)
+        episode = record_episode(record)
+        if self.style == "cvdn":
+            text = record["hint"]
+            dialog = [w for turn in record["dialog_history"] for w in tokenize(turn["message"])
+                      + ([SEG] if turn["role"] == "oracle" else [])]
+        else:
+            text = record["instructions" if self.style == "r2r" else "goal_descriptions"][k]
+            dialog = []
+        actions = [_ACTION_INDEX[ALFRED_NAMES[a]] for a in record["reference_actions"]] + [_ACTION_INDEX[STOP]]
+        item = {
+            "instruction": self._words(text),
+            "dialog": torch.tensor(self.vocab.encode(dialog), dtype=torch.long),
+            "actions": torch.tensor(actions, dtype=torch.long),
+            "cells": torch.tensor([list(p.cell) for p in episode.reference_poses], dtype=torch.long),
+            "id": record["id"],
+            "scan": record["scan"],
+            "task_type": record["task_type"],
+            "text": text,
+            "distance": float(record["distance"]),
+            "path": str(folder),
+        }
+        if self.frames:
+            frames = np.stack([_read_frame(folder / name) for name in record["frames"]])
+            item["frames"] = torch.from_numpy(frames).permute(0, 3, 1, 2).contiguous()
+        return item
+
+
+def collate_navigation(batch: list[dict]) -> dict:
+    """A batch of :class:`NavigationDataset` items: ``instruction``, ``dialog``, ``actions``, ``cells`` and
+    ``frames`` zero-padded along their first axis (0 is ``<<pad>>``), with ``instruction_len``, ``dialog_len`` and
+    ``n_steps``; the other fields as lists."""
+    out = {}
+    for key in batch[0]:
+        values = [item[key] for item in batch]
+        out[key] = pad_sequence(values, batch_first=True) if key in _NAVIGATION_FIELDS else values
+    for key, name in (("instruction", "instruction_len"), ("dialog", "dialog_len"), ("actions", "n_steps")):
+        out[name] = torch.tensor([len(item[key]) for item in batch], dtype=torch.long)
+    return out

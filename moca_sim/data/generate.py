@@ -12,6 +12,10 @@ Progress lives in ``<out>/progress.jsonl``, one line per finished index (saved, 
 its error), appended only after the trial folder has been renamed into place; an index's last
 line is its state. A run that is interrupted (a crash, Ctrl-C) and started again skips what is
 saved there, tries the failed indices again, and yields the same dataset as an uninterrupted run.
+
+That machinery, :func:`run_generation`, is shared: the navigation family's datasets
+(:mod:`moca_sim.data.navigation`) plug their own episode generator, summary and index into it
+(:class:`DatasetKind`).
 """
 
 from __future__ import annotations
@@ -22,6 +26,7 @@ import socket
 import time
 import traceback
 from collections import Counter, defaultdict
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -112,17 +117,18 @@ def _close_simulators() -> None:
 
 
 def _job(args: tuple) -> dict:
-    out, split, index, options = args
+    """Run one index's generator (``generate(out, split, index, options)``) in this worker: its progress record."""
+    generate, out, split, index, options = args
     try:
-        return generate_trial(Path(out), split, index, options)
+        return generate(Path(out), split, index, options)
     except Exception as e:  # an episode that errors is logged and skipped, the run goes on
         return {"split": split, "index": index, "status": "error", "error": f"{type(e).__name__}: {e}",
                 "traceback": traceback.format_exc(), "discarded": []}
 
 
 def _lost(args: tuple, reason: str) -> dict:
-    """The record of a trial whose worker died every time it was given it (it is tried again on the next run)."""
-    out, split, index, options = args
+    """The record of an index whose worker died every time it was given it (it is tried again on the next run)."""
+    _, out, split, index, options = args
     return {"split": split, "index": index, "status": "error", "error": f"WorkerLost: {reason}", "discarded": []}
 
 
@@ -152,27 +158,75 @@ def generate_dataset(out: str | Path, counts: dict[str, int], workers: int | Non
 
     ``backend="ray"`` runs the trials on the Ray cluster at ``address`` (:func:`moca_sim.jobs.run_jobs`;
     ``workers`` None: one per CPU of it), which writes the same files as the local workers."""
-    from tqdm import tqdm
-
     options = options or GenerationOptions()
     check_scene_seeds(options.scene_seeds)
+    kind = DatasetKind("alfred", generate_trial, asdict(options), asdict(GenerationOptions()), summarize,
+                       _write_splits, "trials")
+    return run_generation(out, counts, workers, options, kind, progress, backend, address)
+
+
+@dataclass(frozen=True)
+class DatasetKind:
+    """What one task family's datasets plug into :func:`run_generation`, the machinery they share.
+
+    ``generate(out, split, index, options)`` makes index ``index`` of ``split`` under ``out`` and
+    returns its progress record (``status`` ``saved`` or ``failed``; a saved one has ``task_type``,
+    ``steps`` and ``frames``); ``settings`` and ``defaults`` go to ``generation.json``
+    (:func:`moca_sim.jobs.keep_settings`); ``summarize(out, counts)`` and ``write_index(out, counts)``
+    run at the end of every run; ``unit`` names an index in the progress bar."""
+
+    family: str
+    generate: Callable[[Path, str, int, object], dict]
+    settings: dict
+    defaults: dict
+    summarize: Callable[[Path, dict], dict]
+    write_index: Callable[[Path, dict], None]
+    unit: str = "trials"
+
+
+def dataset_family(out: str | Path) -> str | None:
+    """The task family a dataset folder was generated for (its ``generation.json``'s ``task_family``;
+    ``alfred`` where it has none, as every folder made before other families), None without one."""
+    path = Path(out) / "generation.json"
+    if not path.is_file():
+        return None
+    try:
+        recorded = json.loads(path.read_text(errors="replace"))
+    except json.JSONDecodeError:
+        return None  # keep_settings names the problem
+    return str(recorded.get("task_family", "alfred")) if isinstance(recorded, dict) else None
+
+
+def run_generation(out: str | Path, counts: dict[str, int], workers: int | None, options, kind: DatasetKind,
+                   progress: bool = True, backend: str = "local", address: str | None = None) -> dict:
+    """Generate (or resume) a dataset of ``kind`` into ``out``: every index of ``counts`` not saved yet,
+    in ``workers`` workers of ``backend``, each recorded in ``progress.jsonl`` as it finishes; then the
+    summary (``summary.json``, with this run's figures) and the split index. The shared machinery of
+    every task family's datasets (:func:`generate_dataset`;
+    :func:`moca_sim.data.navigation.generate_navigation_dataset`)."""
+    from tqdm import tqdm
+
     for split, n in counts.items():
         check_split(split)
         if isinstance(n, bool) or not isinstance(n, int) or n < 0:
-            raise InvalidValueError(f"the number of {split} trials must be a non-negative integer, got {n!r}")
+            raise InvalidValueError(f"the number of {split} {kind.unit} must be a non-negative integer, got {n!r}")
     workers = worker_count(workers, backend, address)
     out = make_folder(out)
-    keep_settings(out / "generation.json", asdict(options), "generated with", asdict(GenerationOptions()))
-    for partial in sorted(out.glob("**/*.partial")):  # trials half-written when a run was killed
-        shutil.rmtree(partial)
+    recorded = dataset_family(out)
+    if recorded is not None and recorded != kind.family:
+        raise InvalidValueError(f"{out} is a dataset of the {recorded} task family (its generation.json): "
+                                f"give --task-family {recorded} to resume it, or a new --out folder")
+    keep_settings(out / "generation.json", kind.settings, "generated with", kind.defaults)
+    for partial in sorted(out.glob("**/*.partial")):  # folders (and files) half-written when a run was killed
+        shutil.rmtree(partial) if partial.is_dir() else partial.unlink()
     before = latest_progress(out)
     todo = [(s, i) for s in SPLITS for i in range(counts.get(s, 0)) if before.get((s, i), {}).get("status") != "saved"]
-    jobs = [(str(out.resolve()), s, i, options) for s, i in todo]
+    jobs = [(kind.generate, str(out.resolve()), s, i, options) for s, i in todo]
     retried = sum((s, i) in before for s, i in todo)
     t0 = time.perf_counter()
     frames = 0
     with open_log(out / "progress.jsonl") as log, \
-            tqdm(total=len(jobs), disable=not progress, desc="trials", unit="trial") as bar:
+            tqdm(total=len(jobs), disable=not progress, desc=kind.unit, unit=kind.unit.rstrip("s")) as bar:
         try:
             for record in run_jobs(_job, jobs, workers, _check_output, (str(out.resolve()),), backend, address,
                                    _lost):
@@ -184,12 +238,12 @@ def generate_dataset(out: str | Path, counts: dict[str, int], workers: int | Non
         finally:
             _close_simulators()
     seconds = time.perf_counter() - t0
-    summary = summarize(out, counts)
-    summary["this_run"] = {"trials": len(jobs), "retried": retried, "seconds": round(seconds, 1), "workers": workers,
+    summary = kind.summarize(out, counts)
+    summary["this_run"] = {kind.unit: len(jobs), "retried": retried, "seconds": round(seconds, 1), "workers": workers,
                            "backend": backend,
                            "frames_per_second": round(frames / seconds, 2) if seconds > 0 and frames else 0.0}
     (out / "summary.json").write_text(json.dumps(summary, indent=1, sort_keys=True))
-    _write_splits(out, counts)
+    kind.write_index(out, counts)
     return summary
 
 

@@ -43,9 +43,9 @@ cells visited; the questions and the distance before and after each, by
 :func:`~moca_sim.eval.metrics.questions_from_path`; ``steps`` counts navigation actions, not questions).
 :func:`evaluate` runs a policy on episodes and summarises them with the evaluation's own functions.
 
-**Houses.** The scene source is any callable ``scenes(rng) -> SceneSpec`` (a house generator's too), and
-``rooms=`` is the room lookup (:func:`~moca_sim.tasks.navigation.room_at`, which already reads a house
-SceneSpec's rooms); the spaces do not depend on the scene.
+**Houses.** The scene source is any callable ``scenes(rng) -> SceneSpec``: :class:`HouseScenes` draws houses of
+N rooms from the split's seeds, and ``rooms=`` is the room lookup (:func:`~moca_sim.tasks.navigation.room_at`,
+which reads a house SceneSpec's rooms: region goals are the house's rooms); the spaces do not depend on the scene.
 """
 
 from __future__ import annotations
@@ -82,6 +82,7 @@ from moca_sim.language.templates import display_name
 from moca_sim.language.vocab import SEG, Vocab, tokenize
 from moca_sim.scene.builder import MAX_FRAME
 from moca_sim.scene.generate import generate_scene
+from moca_sim.scene.house import check_room_count, generate_house
 from moca_sim.scene.spec import SceneSpec
 from moca_sim.sim.actions import NAVIGATION, STOP
 from moca_sim.sim.simulator import EpisodeFinishedError, SimConfig, Simulator
@@ -163,11 +164,7 @@ class RoomScenes:
         object.__setattr__(self, "room_types", tuple(check_room_type(r) for r in self.room_types))
         check_dataset_split(self.split)
         if self.seeds is not None:
-            if (not isinstance(self.seeds, (tuple, list)) or len(self.seeds) != 2
-                    or not all(isinstance(s, numbers.Integral) and not isinstance(s, bool) for s in self.seeds)
-                    or not 0 <= self.seeds[0] < self.seeds[1]):
-                raise InvalidValueError(f"seeds must be (start, stop) with 0 <= start < stop, got {self.seeds!r}")
-            object.__setattr__(self, "seeds", (int(self.seeds[0]), int(self.seeds[1])))
+            object.__setattr__(self, "seeds", _check_seeds(self.seeds))
 
     @property
     def style_split(self) -> str:
@@ -177,6 +174,46 @@ class RoomScenes:
         room = self.room_types[int(rng.integers(len(self.room_types)))]
         start, stop = self.seeds or SCENE_SEEDS[self.split]
         return _room_scene(room, int(rng.integers(start, stop)), self.style_split)
+
+
+@lru_cache(maxsize=16)
+def _house_scene(seed: int, rooms: int, style_split: str) -> SceneSpec:
+    return generate_house(seed, rooms, style_split)
+
+
+@dataclass(frozen=True)
+class HouseScenes:
+    """A scene source of houses (:func:`~moca_sim.scene.house.generate_house`): ``rooms`` rooms (2–8, a hallway
+    included from 4 on) and a seed of ``split``'s floor plans (:data:`~moca_sim.data.splits.SCENE_SEEDS`, or
+    ``seeds`` = (start, stop)), drawn uniformly, in the split's style, as ``moca-sim generate --task-family
+    navigation --rooms N`` draws them. Region goals are then the house's rooms (by their type:
+    :func:`~moca_sim.tasks.navigation.room_at`)."""
+
+    rooms: int = 4
+    split: str = "train"
+    seeds: tuple[int, int] | None = None
+
+    def __post_init__(self) -> None:
+        check_room_count(self.rooms)
+        check_dataset_split(self.split)
+        if self.seeds is not None:
+            object.__setattr__(self, "seeds", _check_seeds(self.seeds))
+
+    @property
+    def style_split(self) -> str:
+        return "unseen" if is_unseen(self.split) else "seen"
+
+    def __call__(self, rng: np.random.Generator) -> SceneSpec:
+        start, stop = self.seeds or SCENE_SEEDS[self.split]
+        return _house_scene(int(rng.integers(start, stop)), int(self.rooms), self.style_split)
+
+
+def _check_seeds(seeds: object) -> tuple[int, int]:
+    if (not isinstance(seeds, (tuple, list)) or len(seeds) != 2
+            or not all(isinstance(s, numbers.Integral) and not isinstance(s, bool) for s in seeds)
+            or not 0 <= seeds[0] < seeds[1]):
+        raise InvalidValueError(f"seeds must be (start, stop) with 0 <= start < stop, got {seeds!r}")
+    return int(seeds[0]), int(seeds[1])
 
 
 def check_int(what: str, value: object, low: int, high: int | None = None) -> int:

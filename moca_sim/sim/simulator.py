@@ -38,6 +38,10 @@ _SETTINGS = alfred_tables()["simulator_settings"]
 AGENT_BODY = "agent"
 #: How much smaller than the frame :meth:`Simulator.segmentation_from` renders (per side).
 PROBE_SCALE = 2
+#: How interactions are carried out: ``"abstract"`` (the default: ALFRED's, the object teleported into
+#: the hand or onto a spot) or ``"arm"`` (a robot arm does it, judged by the physical outcome;
+#: :mod:`moca_sim.sim.arm_mode`).
+INTERACTION_MODES = ("abstract", "arm")
 
 
 class EpisodeFinishedError(MocaSimError, RuntimeError):
@@ -53,7 +57,8 @@ class SimConfig:
     ``curve_slices``, ``curve_stacks`` and ``merge_static`` set how frames are drawn
     (anti-aliasing, the detail of round shapes, look-alike static parts drawn as one mesh): the
     defaults are :data:`~moca_sim.sim.render.FAST_LOOK`, and
-    ``SimConfig(**CLASSIC_LOOK)`` gives MuJoCo's default look. Every field is checked when the
+    ``SimConfig(**CLASSIC_LOOK)`` gives MuJoCo's default look. ``interaction_mode`` is
+    :data:`INTERACTION_MODES`' ``"abstract"`` (the default) or ``"arm"``. Every field is checked when the
     config is made, naming the bad value.
     """
 
@@ -68,6 +73,7 @@ class SimConfig:
     curve_slices: int = FAST_LOOK["curve_slices"]
     curve_stacks: int = FAST_LOOK["curve_stacks"]
     merge_static: bool = FAST_LOOK["merge_static"]
+    interaction_mode: str = "abstract"
 
     def __post_init__(self) -> None:
         for name in ("width", "height"):
@@ -87,6 +93,7 @@ class SimConfig:
         if isinstance(value, bool) or not isinstance(value, int) or value < 0:
             raise InvalidValueError(f"SimConfig.min_visible_pixels must be an integer >= 0, got {value!r}")
         check_choice("SimConfig.interaction_rule", self.interaction_rule, INTERACTION_RULES)
+        check_choice("SimConfig.interaction_mode", self.interaction_mode, INTERACTION_MODES)
         for name, low, high in (("multisamples", 0, 16), ("curve_slices", 3, 64), ("curve_stacks", 2, 64)):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
@@ -145,6 +152,12 @@ class Simulator:
         # derived from the current state, dropped on every change
         self._cache: dict[str, Any] = {}
         self._frames = True
+        # --- arm mode hook: the robot that carries out interactions (None in abstract mode) ---
+        self._arm = None
+        if self.config.interaction_mode == "arm":
+            from moca_sim.sim.arm_mode import ArmMode
+
+            self._arm = ArmMode(self)
 
     # --- lifecycle -------------------------------------------------------------------------
     def __enter__(self) -> Simulator:
@@ -186,10 +199,13 @@ class Simulator:
     def _load(self, spec: SceneSpec) -> None:
         """Build ``spec`` with the agent's body and a fresh MjData, and point the renderer at it."""
         self.spec = spec
-        self.built = build_scene(spec, extend=_add_agent_body, merge_static=self.config.merge_static)
+        extend = _add_agent_body if self._arm is None else _with_robot(self._arm.extend)  # arm mode hook
+        self.built = build_scene(spec, extend=extend, merge_static=self.config.merge_static)
         model = self.built.model
         self.data = mujoco.MjData(model)
         mujoco.mj_forward(model, self.data)
+        if self._arm is not None:  # arm mode hook
+            self._arm.attach()
         if self.renderer is None:
             self.renderer = SceneRenderer(self.built, self.config.width, self.config.height, self.config.shadows,
                                           **self.config.look)
@@ -207,6 +223,7 @@ class Simulator:
         states and ALFRED's records; the hand keeps what it holds.
         """
         old, data, states = self.built, self.data, self.states
+        robot = self._arm.save() if self._arm is not None else None  # arm mode hook
         free = {oid: data.qpos[a:a + 7].copy() for oid, a in old.free_qpos.items()}
         joints = {(j.object_id, j.link): (data.qpos[j.qpos_adr], data.ctrl[j.actuator_id]) for j in old.joints}
         self._load(spec)
@@ -224,7 +241,11 @@ class Simulator:
                 self.states.refresh_look(oid)
         self.states.heated, self.states.cooled, self.states.cleaned = states.heated, states.cooled, states.cleaned
         held, _ = self.release()
-        if held is not None:  # the new model's bodies: take it into the hand again
+        if robot is not None:  # arm mode hook: the robot as it was, holding what it held
+            self._arm.restore(robot)
+            if held is not None:
+                self.grasp(held, {})
+        elif held is not None:  # the new model's bodies: take it into the hand again
             effects.hold(self, held)
         self._place_agent()
 
@@ -370,6 +391,9 @@ class Simulator:
         return hit
 
     def _place_agent(self) -> None:
+        if self._arm is not None:  # arm mode hook: the robot stands there, with what it holds
+            self._arm.place_agent()
+            return
         x, y = self.pose.position
         self.data.mocap_pos[self._agent_mocap] = (x, y, 0.0)
         if self.held is not None:  # the agent's own body is invisible: only what it holds must be redrawn
@@ -395,11 +419,17 @@ class Simulator:
             dist = self.distances()[self.built.instance_index(object_id)]
             if dist > self.config.visibility_distance:
                 return self._event(action, False, f"{object_id} is too far away ({dist:.2f} m)", object_id)
-        ok, err = effects.apply(self, action, object_id)
+        ok, err = effects.apply(self, action, object_id) if self._arm is None else self._arm.apply(action, object_id)
         self.state_changed()
         return self._event(action, ok, err, object_id)
 
     # --- the state, as the effects change it -------------------------------------------------
+    @property
+    def robot(self):
+        """Arm mode's robot (:class:`moca_sim.sim.arm_mode.ArmMode`: its controller ``arm``, its ``ik``);
+        None in abstract mode."""
+        return self._arm
+
     @property
     def held(self) -> str | None:
         """The objectId in the hand, or None."""
@@ -482,6 +512,15 @@ class Simulator:
             yield self
         finally:
             self._frames = before
+
+
+def _with_robot(add_robot: Callable[[mujoco.MjSpec], None]) -> Callable[[mujoco.MjSpec], None]:
+    """Arm mode's ``extend`` hook: the agent's body and the robot."""
+    def extend(mj: mujoco.MjSpec) -> None:
+        _add_agent_body(mj)
+        add_robot(mj)
+
+    return extend
 
 
 def _add_agent_body(mj: mujoco.MjSpec) -> None:

@@ -45,6 +45,7 @@ EXAMPLES = {
     ("simulator.md", "def test_a_drawer_opens_and_closes"): "tests/docs/test_scripted_example.py",
     ("evaluation.md", "class TurnAndGrab"): "tests/eval/test_docs_example.py",
     ("simulator.md", "oracle = Oracle(sim, mug)"): "test_oracle_example",
+    ("arm.md", 'interaction_mode="arm"'): "test_arm_guide_example",
     ("navigation.md", 'gym.make("MocaSim/VDN-v0"'): "test_vdn_example",
 }
 
@@ -103,6 +104,15 @@ def test_simulator_guide_example(capsys):
 def test_gymnasium_example():
     ns = run(block("simulator.md", "gym.make("), "simulator.md")
     ns["env"].close()
+
+
+def test_arm_guide_example(capsys):
+    run(block("arm.md", 'interaction_mode="arm"'), "arm.md")
+    picked, costs = capsys.readouterr().out.splitlines()
+    success, held = picked.split()
+    assert success == "True" and held.startswith("Mug|")
+    gap, robot_seconds, ik_ms = map(float, costs.split())
+    assert 0.003 < gap < 0.18 and robot_seconds > 1.0 and ik_ms < 20  # the pads stopped on the mug
 
 
 def test_oracle_example(capsys):
