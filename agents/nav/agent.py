@@ -1,0 +1,80 @@
+"""A trained navigation checkpoint as a policy of ``moca_sim.envs.vdn.evaluate`` (``policy(obs, info)`` with
+``reset(info)``), whichever trainer wrote it.
+
+Every navigation checkpoint holds the policy as a :class:`~agents.nav.policy.NavPolicy` state dict, its
+config, and its ``kind``: ``nav-il`` (Seq2Seq imitation, run recurrently: the LSTM state over the whole
+episode, as it was trained) or ``nav-a2c`` / ``nav-trpo`` (run as they were trained: from a zero state
+over the last ``window`` steps, :class:`~agents.nav.policy.History`). Actions are the argmax.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import torch
+
+from agents import runs
+from agents.nav.policy import History, NavPolicy, NavPolicyConfig, as_tensors
+
+#: The kinds of navigation checkpoints: imitation, then the RL trainers'.
+IL_KIND = "nav-il"
+RL_KINDS = ("nav-a2c", "nav-trpo")
+KINDS = (IL_KIND, *RL_KINDS)
+
+
+def policy_from_checkpoint(ckpt: dict) -> NavPolicy:
+    """The :class:`NavPolicy` of a checkpoint dict (eval mode)."""
+    policy = NavPolicy(NavPolicyConfig(**ckpt["policy"]))
+    policy.load_state_dict(ckpt["model"])
+    return policy.eval()
+
+
+def load_policy(path: str | Path, kinds: str | tuple[str, ...] = KINDS) -> tuple[NavPolicy, dict]:
+    """The policy of a navigation checkpoint and the checkpoint; a checkpoint of another agent (or of
+    another kind than ``kinds``) is an error naming both kinds."""
+    ckpt = runs.read_checkpoint(path, kinds)
+    return policy_from_checkpoint(ckpt), ckpt
+
+
+class RecurrentAgent:
+    """The policy stepped through the episode with its LSTM state (how imitation trains it)."""
+
+    def __init__(self, policy: NavPolicy):
+        self.policy = policy.eval()
+
+    def reset(self, info: dict) -> None:
+        self.state = self.policy.core.initial_state(1)
+        self.prev = self.policy.config.start
+
+    @torch.no_grad()
+    def __call__(self, obs: dict, info: dict) -> int:
+        o = as_tensors(obs)
+        core = self.policy.core
+        keys, mask = core.tokens(o["instruction"], o["dialog"])
+        feature, self.state = core.step(core.frames(o["rgb"]), torch.tensor([self.prev]), keys, mask, self.state)
+        self.prev = int(self.policy.action_head(feature).argmax(-1))
+        return self.prev
+
+
+class WindowAgent:
+    """The policy run over the last ``window`` steps from a zero state (how the RL trainers train it)."""
+
+    def __init__(self, policy: NavPolicy):
+        self.policy = policy.eval()
+        self.history = History(policy.config.window, policy.config.n_actions)
+        self.prev: int | None = None
+
+    def reset(self, info: dict) -> None:
+        self.prev = None
+
+    @torch.no_grad()
+    def __call__(self, obs: dict, info: dict) -> int:
+        window = self.history.reset(obs) if self.prev is None else self.history.push(self.prev, obs)
+        self.prev = int(self.policy.window_logits(as_tensors(window)).argmax(-1))
+        return self.prev
+
+
+def agent_for(path: str | Path) -> RecurrentAgent | WindowAgent:
+    """The evaluation policy of a navigation checkpoint, run as its trainer ran it."""
+    policy, ckpt = load_policy(path)
+    return RecurrentAgent(policy) if ckpt["kind"] == IL_KIND else WindowAgent(policy)

@@ -1,0 +1,241 @@
+"""Seq2Seq imitation of the shortest-path teacher (R2R's baselines), resumably: ``moca-sim train nav-il``.
+
+Each optimiser step rolls out ``batch_episodes`` episodes of the environment's own sampler (MocaSim/VDN-v0 on
+the ``env`` split's scenes: episode ``step × batch_episodes + b`` of ``seed``, so a step's episodes are a
+pure function of (seed, step)) and labels every state with :func:`~agents.nav.env.teacher_action`, the
+first action of a shortest path from there. ``forcing``: ``teacher`` walks the teacher's actions (the
+previous-action input is the teacher's), ``student`` samples each action from the policy (R2R's student
+forcing: the states are the policy's own, the labels still the teacher's; the sampling of step s is a
+pure function of (seed, s)). The loss is the cross-entropy of the action logits at every step, over the
+environment's whole action space (the teacher never asks, so the questions are pushed down; RL may
+learn them back). Adam, gradients clipped at ``grad_clip``.
+
+A run folder: ``log.csv`` and ``tensorboard/`` (:class:`agents.runs.TrainingLog`: ``step, episodes, loss,
+accuracy, lr, seconds``; every ``valid_every`` steps ``valid_success``, ``valid_spl``,
+``valid_goal_progress`` of the greedy policy on ``valid_episodes`` episodes of ``valid_split``, through
+``moca_sim.envs.vdn.evaluate``), ``checkpoint.pt`` (kind ``nav-il``, every ``save_every`` steps and at the
+end, atomically) and ``metrics.json``. A run started again continues from its checkpoint exactly.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from agents import runs
+from agents.nav.agent import IL_KIND, RecurrentAgent
+from agents.nav.config import TINY_ENV, TINY_POLICY, PolicySizes, check_resumable, named
+from agents.nav.env import EnvConfig, teacher_action
+from agents.nav.policy import NavPolicy, NavPolicyConfig, as_tensors
+from moca_sim.errors import InvalidValueError, UnknownNameError
+
+FORCING = ("teacher", "student")
+LOG_COLUMNS = ("step", "episodes", "loss", "accuracy", "lr", "seconds", "valid_success", "valid_spl",
+               "valid_goal_progress")
+#: Random streams: the student's sampling.
+_STUDENT = 0
+
+
+@dataclass(frozen=True)
+class ILConfig:
+    """Imitation settings; ``steps`` optimiser steps of ``batch_episodes`` episodes each (``max_steps``, None or
+    fewer, stops a run early: a later run with more continues)."""
+
+    sizes: PolicySizes = field(default_factory=PolicySizes)
+    env: EnvConfig = field(default_factory=EnvConfig)
+    forcing: str = "teacher"
+    batch_episodes: int = 4
+    lr: float = 1e-3
+    grad_clip: float = 5.0
+    steps: int = 1000
+    max_steps: int | None = None
+    valid_split: str | None = "valid_seen"
+    valid_every: int = 100
+    valid_episodes: int = 20
+    save_every: int = 25
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.forcing not in FORCING:
+            raise UnknownNameError("forcing", self.forcing, FORCING)
+
+
+#: Sized for a 2-core CPU: the small policy, batches of 4 episodes, 1,000 steps (about 1–2 hours).
+CPU = ILConfig()
+#: R2R's Seq2Seq settings: hidden 512, word embedding 256, batches of 100 episodes, 20,000 steps, student forcing,
+#: Adam 1e-4 (meant for a GPU and many environment workers).
+PAPER = ILConfig(sizes=PolicySizes(word_dim=256, hidden=512, channels=(32, 64, 64), frame_dim=256, action_dim=32),
+                 env=EnvConfig(size=128, max_steps=100), forcing="student", batch_episodes=100, lr=1e-4,
+                 steps=20000, valid_every=500, valid_episodes=100, save_every=100)
+#: A few steps on one kitchen at 40×40 (the tests).
+TINY = ILConfig(sizes=TINY_POLICY, env=TINY_ENV, batch_episodes=2, lr=3e-3, steps=40, valid_every=20,
+                valid_episodes=2, save_every=10)
+CONFIGS = {"cpu": CPU, "paper": PAPER, "tiny": TINY}
+#: Fields a resumed run may change.
+FREE = ("steps", "max_steps", "valid_split", "valid_every", "valid_episodes", "save_every")
+
+
+def rollout(env, policy: NavPolicy, indices: list[int], seed: int, forcing: str,
+            generator: torch.Generator | None = None) -> dict:
+    """Episodes ``indices`` of ``seed`` walked by the teacher or sampled from ``policy`` (see the module doc),
+    padded into a batch: ``rgb`` (B, T, H, W, 3), ``prev_action``, ``target``, ``valid`` (B, T), ``instruction``
+    (B, L), ``dialog`` (B, T, D), and ``metrics`` (each episode's)."""
+    episodes, metrics = [], []
+    for k in indices:
+        obs, info = env.reset(seed=seed, options={"episode_index": int(k)})
+        steps: dict[str, list] = {"rgb": [], "prev_action": [], "target": [], "dialog": []}
+        prev, state, done = policy.config.start, policy.core.initial_state(1), False
+        while not done:
+            target = teacher_action(env)
+            steps["rgb"].append(obs["rgb"])
+            steps["prev_action"].append(prev)
+            steps["target"].append(target)
+            steps["dialog"].append(obs["dialog"])
+            if forcing == "teacher":
+                action = target
+            else:
+                with torch.no_grad():
+                    o = as_tensors(obs)
+                    keys, mask = policy.core.tokens(o["instruction"], o["dialog"])
+                    feature, state = policy.core.step(policy.core.frames(o["rgb"]), torch.tensor([prev]), keys, mask,
+                                                      state)
+                    probs = policy.action_head(feature).softmax(-1)
+                action = int(torch.multinomial(probs[0], 1, generator=generator))
+            instruction = obs["instruction"]
+            obs, _, terminated, truncated, info = env.step(action)
+            prev, done = action, terminated or truncated
+        episodes.append((steps, instruction))
+        metrics.append(info["metrics"])
+    t = max(len(s["target"]) for s, _ in episodes)
+    b = len(episodes)
+    frame = episodes[0][0]["rgb"][0]
+    batch = {"rgb": np.zeros((b, t, *frame.shape), np.uint8), "prev_action": np.zeros((b, t), np.int64),
+             "target": np.zeros((b, t), np.int64), "valid": np.zeros((b, t), np.float32),
+             "dialog": np.zeros((b, t, len(episodes[0][0]["dialog"][0])), np.int64),
+             "instruction": np.stack([i for _, i in episodes])}
+    for i, (s, _) in enumerate(episodes):
+        n = len(s["target"])
+        batch["rgb"][i, :n] = np.stack(s["rgb"])
+        batch["prev_action"][i, :n] = s["prev_action"]
+        batch["prev_action"][i, n:] = policy.config.pad
+        batch["target"][i, :n] = s["target"]
+        batch["valid"][i, :n] = 1.0
+        batch["dialog"][i, :n] = np.stack(s["dialog"])
+    out = {k: torch.as_tensor(v) for k, v in batch.items()}
+    out["metrics"] = metrics
+    return out
+
+
+def imitation_loss(policy: NavPolicy, batch: dict) -> tuple[torch.Tensor, float]:
+    """The mean cross-entropy over the batch's real steps, and the action accuracy there."""
+    logits, _, _ = policy.unroll(batch["rgb"], batch["prev_action"], batch["instruction"], batch["dialog"],
+                                 batch["valid"])
+    valid = batch["valid"].bool()
+    loss = torch.nn.functional.cross_entropy(logits[valid], batch["target"][valid])
+    accuracy = float((logits[valid].argmax(-1) == batch["target"][valid]).float().mean())
+    return loss, accuracy
+
+
+def validate(policy: NavPolicy, env_config: EnvConfig, split: str, episodes: int, seed: int) -> dict:
+    """The greedy recurrent policy's summary on ``episodes`` episodes of ``split`` (``moca_sim.envs.vdn.evaluate``)."""
+    from moca_sim.envs.vdn import evaluate
+
+    env = env_config.with_split(split).make()
+    try:
+        was = policy.training
+        _, summary = evaluate(env, RecurrentAgent(policy), episodes, seed)
+        policy.train(was)
+    finally:
+        env.close()
+    return summary
+
+
+def train_il(out_dir: str | Path, config: ILConfig | str = "cpu", resume: bool = True, progress: bool = True) -> dict:
+    """Train the navigation policy by imitation into ``out_dir`` (see the module doc); its final metrics.
+    ``config`` is an :class:`ILConfig` or a name of :data:`CONFIGS`."""
+    from tqdm import tqdm
+
+    config = named(CONFIGS, config, "nav-il")
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    ckpt_path = out / runs.CHECKPOINT
+    resuming = resume and ckpt_path.exists()
+    previous = runs.read_checkpoint(ckpt_path, IL_KIND) if resuming else None
+    if previous:
+        check_resumable(previous["config"], config, FREE, ckpt_path)
+    torch.manual_seed(config.seed)
+    env = config.env.make()
+    policy_config = config.sizes.for_env(env)
+    policy = NavPolicy(policy_config)
+    optimizer = torch.optim.Adam(policy.parameters(), lr=config.lr)
+    state = {"step": 0, "episodes": 0, "seconds": 0.0, "loss": None, "accuracy": None}
+    if previous:
+        if NavPolicyConfig(**previous["policy"]) != policy_config:
+            raise InvalidValueError(f"{ckpt_path} holds a policy for another environment or size "
+                                    f"({previous['policy']}); use another --out")
+        policy.load_state_dict(previous["model"])
+        optimizer.load_state_dict(previous["optimizer"])
+        state = dict(previous["state"])
+    total = config.steps if config.max_steps is None else min(config.steps, config.max_steps)
+    last_valid: dict = dict(previous.get("valid", {})) if previous else {}
+
+    def save() -> None:
+        runs.save_atomic({"kind": IL_KIND, "model": policy.state_dict(), "optimizer": optimizer.state_dict(),
+                          "config": asdict(config), "policy": policy_config.to_dict(), "state": state,
+                          "valid": last_valid}, ckpt_path)
+
+    policy.train()
+    try:
+        with (runs.TrainingLog(out, LOG_COLUMNS, state["step"] if resuming else None) as log,
+              tqdm(total=total, initial=min(state["step"], total), disable=not progress, desc="nav-il",
+                   unit="step") as bar):
+            while state["step"] < total:
+                t0 = time.perf_counter()
+                step = state["step"]
+                indices = [step * config.batch_episodes + b for b in range(config.batch_episodes)]
+                generator = runs.seeded_generator(config.seed, _STUDENT, step)
+                batch = rollout(env, policy, indices, config.seed, config.forcing, generator)
+                loss, accuracy = imitation_loss(policy, batch)
+                optimizer.zero_grad(set_to_none=True)
+                loss.backward()
+                torch.nn.utils.clip_grad_norm_(policy.parameters(), config.grad_clip)
+                optimizer.step()
+                state["step"] += 1
+                state["episodes"] += config.batch_episodes
+                state["loss"], state["accuracy"] = loss.item(), accuracy
+                state["seconds"] += time.perf_counter() - t0
+                row = {"step": state["step"], "episodes": state["episodes"], "loss": f"{state['loss']:.6f}",
+                       "accuracy": f"{accuracy:.4f}", "lr": f"{config.lr:.3g}", "seconds": f"{state['seconds']:.2f}"}
+                if config.valid_split and (state["step"] % config.valid_every == 0 or state["step"] == total):
+                    summary = validate(policy, config.env, config.valid_split, config.valid_episodes, config.seed)
+                    last_valid = {k: summary[k] for k in ("success", "spl", "goal_progress")}
+                    row |= {f"valid_{k}": f"{v:.4f}" for k, v in last_valid.items()}
+                log.write(row)
+                bar.update(1)
+                bar.set_postfix(loss=f"{state['loss']:.3f}", acc=f"{accuracy:.2f}")
+                if state["step"] % config.save_every == 0:
+                    save()
+            save()
+    finally:
+        env.close()
+    metrics = {"kind": IL_KIND, "step": state["step"], "episodes": state["episodes"], "loss": state["loss"],
+               "accuracy": state["accuracy"], "train_seconds": round(state["seconds"], 1),
+               "parameters": sum(p.numel() for p in policy.parameters()), "modality": config.sizes.modality,
+               "forcing": config.forcing, **{f"valid_{k}": v for k, v in last_valid.items()}}
+    (out / runs.METRICS).write_text(json.dumps(metrics, indent=2) + "\n")
+    return metrics
+
+
+def with_overrides(config: ILConfig, **changes) -> ILConfig:
+    """``config`` with the given fields changed (None: unchanged); ``modality`` goes to its sizes."""
+    changes = {k: v for k, v in changes.items() if v is not None}
+    if "modality" in changes:
+        config = replace(config, sizes=replace(config.sizes, modality=changes.pop("modality")))
+    if "split" in changes:
+        config = replace(config, env=config.env.with_split(changes.pop("split")))
+    return replace(config, **changes)

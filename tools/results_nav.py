@@ -1,0 +1,174 @@
+"""The navigation results table: baselines, Seq2Seq imitation and its unimodal ablations, A2C, TRPO and IL+A2C on
+MocaSim/VDN-v0, on valid_seen and valid_unseen.
+
+Each row is trained by one ``moca-sim train`` command (listed in the table), each evaluated greedily on the
+first ``--episodes`` episodes of seed ``--seed`` of each split through ``moca_sim.envs.vdn``'s harness (the
+episodes of a seed are pure functions of (seed, k), the same for every row). Everything resumes: a training
+command continues from its checkpoint and is skipped once its ``metrics.json`` exists; an evaluation writes
+each episode's metrics to ``eval/<row>/<split>.jsonl`` as it goes and continues after the last one written.
+Columns: goal progress (m), SR, OSR, SPL, NE (m), training time and the command.
+
+    python tools/results_nav.py                         # --config cpu, 100 episodes per split, into out/results_nav
+    python tools/results_nav.py --config tiny --episodes 2 --out out/results_nav_tiny   # a smoke test (minutes)
+    python tools/results_nav.py --dry-run               # the commands only
+"""
+
+from __future__ import annotations
+
+import moca_sim  # noqa: F401  (sets up rendering before anything imports MuJoCo)
+
+import argparse
+import json
+import os
+import shlex
+import subprocess
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+SPLITS = ("valid_seen", "valid_unseen")
+COLUMNS = (("goal_progress", "GP (m)"), ("success", "SR"), ("oracle_success", "OSR"), ("spl", "SPL"),
+           ("navigation_error", "NE (m)"))
+
+
+@dataclass(frozen=True)
+class Row:
+    """A line of the table: its label, its run folder (None: a baseline) and its ``moca-sim train`` arguments."""
+
+    label: str
+    run: str | None
+    train: tuple[str, ...] = ()
+
+
+ROWS = (
+    Row("Shortest path (ceiling)", None, ("shortest_path",)),
+    Row("Random (floor)", None, ("random",)),
+    Row("Seq2Seq, vision only", "il_vision", ("nav-il", "--modality", "vision")),
+    Row("Seq2Seq, instruction/dialog only", "il_language", ("nav-il", "--modality", "language")),
+    Row("Seq2Seq (teacher forcing)", "il", ("nav-il",)),
+    Row("A2C", "a2c", ("a2c",)),
+    Row("TRPO", "trpo", ("trpo",)),
+    Row("IL + A2C (Seq2Seq, then A2C)", "il_a2c", ("a2c", "--init", "{runs}/il/checkpoint.pt")),
+)
+
+
+def _cli(*args: str) -> list[str]:
+    return [str(Path(sys.executable).with_name("moca-sim")), *args]
+
+
+def train_command(row: Row, out: Path, config: str) -> list[str]:
+    runs = out / "runs"
+    extra = [a.replace("{runs}", str(runs)) for a in row.train[1:]]
+    return _cli("train", row.train[0], "--config", config, "--out", str(runs / row.run), *extra, "--quiet")
+
+
+def _env_config(row: Row, out: Path, config: str):
+    """The environment the row was trained on (its checkpoint's), or the config's for a baseline."""
+    from agents import runs
+    from agents.nav.config import from_dict
+    from agents.nav.env import EnvConfig
+    from agents.nav.il import CONFIGS
+
+    if row.run is None:
+        return CONFIGS[config].env
+    ckpt = runs.read_checkpoint(out / "runs" / row.run / runs.CHECKPOINT, ("nav-il", "nav-a2c", "nav-trpo"))
+    return from_dict(EnvConfig, ckpt["config"]["env"])
+
+
+def _policy(row: Row, out: Path, env):
+    from agents import runs
+    from agents.nav.agent import agent_for
+    from moca_sim.envs.vdn import RandomPolicy, ShortestPathPolicy
+
+    if row.run is None:
+        return ShortestPathPolicy(env) if row.train[0] == "shortest_path" else RandomPolicy(env, seed=0)
+    return agent_for(out / "runs" / row.run / runs.CHECKPOINT)
+
+
+def evaluate_row(row: Row, out: Path, config: str, split: str, episodes: int, seed: int) -> dict:
+    """The row's summary on ``split``, evaluating only the episodes its ``.jsonl`` does not hold yet."""
+    import torch
+
+    from moca_sim.eval.metrics import summarize_navigation_episodes
+
+    torch.set_num_threads(1)
+    path = out / "eval" / (row.run or row.train[0]) / f"{split}.jsonl"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    scores = [json.loads(line) for line in path.read_text().splitlines()] if path.exists() else []
+    if len(scores) < episodes:
+        env = _env_config(row, out, config).with_split(split).make()
+        policy = _policy(row, out, env)
+        try:
+            with path.open("a") as f:
+                for k in range(len(scores), episodes):  # as moca_sim.envs.vdn.evaluate, one episode at a time
+                    observation, info = env.reset(seed=seed, options={"episode_index": k})
+                    if hasattr(policy, "reset"):
+                        policy.reset(info)
+                    done = False
+                    while not done:
+                        observation, _, terminated, truncated, info = env.step(policy(observation, info))
+                        done = terminated or truncated
+                    scores.append(info["metrics"])
+                    f.write(json.dumps(info["metrics"]) + "\n")
+                    f.flush()
+        finally:
+            env.close()
+    return summarize_navigation_episodes(scores[:episodes])
+
+
+def table(results: dict, out: Path, config: str) -> str:
+    head = ["model"] + [f"{name} {s.split('_')[1]}" for _, name in COLUMNS for s in SPLITS] + ["training", "command"]
+    lines = ["| " + " | ".join(head) + " |", "|---|" + "---:|" * (len(head) - 2) + "---|"]
+    for row in ROWS:
+        cells = [row.label]
+        for key, _ in COLUMNS:
+            for split in SPLITS:
+                cells.append(f"{results[row.label][split][key]:.2f}")
+        if row.run:
+            metrics = json.loads((out / "runs" / row.run / "metrics.json").read_text())
+            cells.append(f"{metrics['train_seconds'] / 60:.1f} min")
+            command = ["moca-sim", *train_command(row, out, config)[1:]]
+            cells.append("`" + shlex.join(command) + "`")
+        else:
+            cells += ["–", "–"]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> str:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
+    p.add_argument("--out", default="out/results_nav", help="runs, evaluations and table.md (default out/results_nav)")
+    p.add_argument("--config", choices=["cpu", "paper", "tiny"], default="cpu", help="every trainer's --config")
+    p.add_argument("--episodes", type=int, default=100, help="episodes per split (default 100)")
+    p.add_argument("--seed", type=int, default=0, help="the evaluation episodes' seed (default 0)")
+    p.add_argument("--dry-run", action="store_true", help="print the training commands and stop")
+    args = p.parse_args(argv)
+    out = Path(args.out)
+    trained = [row for row in ROWS if row.run]
+    if args.dry_run:
+        for row in trained:
+            print(shlex.join(train_command(row, out, args.config)))
+        return ""
+    env = os.environ | {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+    for row in trained:  # in order: IL + A2C needs Seq2Seq's checkpoint
+        if (out / "runs" / row.run / "metrics.json").exists():
+            continue
+        argv_ = train_command(row, out, args.config)
+        print("$", shlex.join(argv_), flush=True)
+        subprocess.run(argv_, check=True, env=env, stdout=subprocess.DEVNULL)
+    results = {}
+    for row in ROWS:
+        results[row.label] = {s: evaluate_row(row, out, args.config, s, args.episodes, args.seed) for s in SPLITS}
+        print(row.label, {s: round(results[row.label][s]["success"], 3) for s in SPLITS}, flush=True)
+    legend = (f"{args.episodes} episodes per split (seed {args.seed}), trainers' --config {args.config}; GP: goal "
+              "progress, SR/OSR: (oracle) success rate, SPL, NE: navigation error.")
+    text = legend + "\n\n" + table(results, out, args.config)
+    (out / "table.md").write_text(text + "\n")
+    (out / "results.json").write_text(json.dumps(results, indent=1) + "\n")
+    print(text)
+    return text
+
+
+if __name__ == "__main__":
+    main()
