@@ -9,7 +9,6 @@ import argparse
 import json
 from pathlib import Path
 
-from moca_sim.errors import MocaSimError
 from moca_sim.plugins import Command
 
 _RUN_FILES = ("log.csv (one row per update) and tensorboard/, checkpoint.pt (written atomically) and metrics.json "
@@ -22,24 +21,19 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--config", default="cpu", choices=["cpu", "paper", "tiny"],
                    help="cpu: sized for a 2-core machine (default); paper: the baselines' sizes and schedule; "
                    "tiny: one kitchen at 40x40 for a few hundred steps (a smoke test)")
-    p.add_argument("--data", help="a navigation dataset folder (moca-sim generate --task-family navigation); not read "
-                   "yet: without it (the default) episodes come from the environment's own sampler")
+    p.add_argument("--data", help="a navigation dataset folder (moca-sim generate --task-family navigation): train "
+                   "on its --split episodes (each in its own scene, in an order fixed by the seed) and validate on "
+                   "its valid_seen ones; without it (the default) episodes come from the environment's own sampler")
     p.add_argument("--split", choices=_SPLITS, default=None,
                    help="whose scene seeds the training episodes are drawn from (default train; seen or unseen "
-                   "floor plans by the split); validation uses valid_seen")
+                   "floor plans by the split), or with --data which of the dataset's splits (not a test split); "
+                   "validation uses valid_seen")
     p.add_argument("--modality", choices=["both", "vision", "language"], default=None,
                    help="the policy's inputs: frames and tokens (default), frames only, or instruction/dialog only")
     p.add_argument("--max-steps", type=int, default=None,
                    help="stop after this many steps in all (nav-il: optimiser steps; a2c/trpo: environment steps)")
     p.add_argument("--restart", action="store_true", help="start afresh instead of resuming a checkpoint in --out")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
-
-
-def _check_data(args: argparse.Namespace) -> None:
-    if args.data is not None:
-        raise MocaSimError(f"--data {args.data}: the navigation trainers do not read navigation datasets yet (the "
-                           "reader is being written); leave --data out to train on MocaSim/VDN-v0's own episode "
-                           "sampler (--split picks the scene seeds)")
 
 
 def _report(metrics: dict, out: str) -> int:
@@ -58,9 +52,8 @@ def _il_arguments(p: argparse.ArgumentParser) -> None:
 def _train_il(args: argparse.Namespace) -> int:
     from agents.nav.il import CONFIGS, train_il, with_overrides
 
-    _check_data(args)
     config = with_overrides(CONFIGS[args.config], modality=args.modality, split=args.split, forcing=args.forcing,
-                            max_steps=args.max_steps)
+                            max_steps=args.max_steps, data=args.data)
     return _report(train_il(args.out, config, resume=not args.restart, progress=not args.quiet), args.out)
 
 
@@ -76,17 +69,18 @@ def _rl_arguments(p: argparse.ArgumentParser) -> None:
 def _train_rl(args: argparse.Namespace) -> int:
     from agents.nav.rl import CONFIGS, train_rl, with_overrides
 
-    _check_data(args)
     algo = args.model
     config = with_overrides(CONFIGS[algo][args.config], modality=args.modality, split=args.split,
-                            max_steps=args.max_steps, init=args.init, n_envs=args.workers, vec=args.vec)
+                            max_steps=args.max_steps, init=args.init, n_envs=args.workers, vec=args.vec,
+                            data=args.data)
     return _report(train_rl(algo, args.out, config, resume=not args.restart, progress=not args.quiet), args.out)
 
 
 NAV_IL = Command(
     help="navigation: Seq2Seq imitation of the shortest-path teacher on MocaSim/VDN-v0",
     description="Train the navigation policy (small CNN, token encoder, attention, LSTM) by imitation of the "
-                "shortest-path teacher, teacher- or student-forced, on episodes of MocaSim/VDN-v0's sampler, into "
+                "shortest-path teacher, teacher- or student-forced, on episodes of MocaSim/VDN-v0's sampler (or of a "
+                "navigation dataset, --data), into "
                 f"--out: {_RUN_FILES}",
     add_arguments=_il_arguments,
     run=_train_il,

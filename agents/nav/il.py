@@ -1,20 +1,24 @@
 """Seq2Seq imitation of the shortest-path teacher (R2R's baselines), resumably: ``moca-sim train nav-il``.
 
 Each optimiser step rolls out ``batch_episodes`` episodes of the environment's own sampler (MocaSim/VDN-v0 on
-the ``env`` split's scenes: episode ``step × batch_episodes + b`` of ``seed``, so a step's episodes are a
-pure function of (seed, step)) and labels every state with :func:`~agents.nav.env.teacher_action`, the
-first action of a shortest path from there. ``forcing``: ``teacher`` walks the teacher's actions (the
+the ``env`` split's scenes: episode ``step × batch_episodes + b`` of ``seed``, so a step's episodes are a pure
+function of (seed, step); with ``data``, a navigation dataset folder, episode ``k`` of ``seed`` is instead a
+record of the dataset's ``env.split`` split, every record once per pass in an order fixed by (seed, pass):
+:class:`~agents.nav.env.DatasetEpisodes`) and labels every state with :func:`~agents.nav.env.teacher_action`,
+the first action of a shortest path from there. ``forcing``: ``teacher`` walks the teacher's actions (the
 previous-action input is the teacher's), ``student`` samples each action from the policy (R2R's student
-forcing: the states are the policy's own, the labels still the teacher's; the sampling of step s is a
-pure function of (seed, s)). The loss is the cross-entropy of the action logits at every step, over the
-environment's whole action space (the teacher never asks, so the questions are pushed down; RL may
-learn them back). Adam, gradients clipped at ``grad_clip``.
+forcing: the states are the policy's own, the labels still the teacher's; the sampling of step s is a pure
+function of (seed, s)). The loss is the cross-entropy of the action logits at every step, over the
+environment's whole action space (the teacher never asks, so the questions are pushed down; RL may learn them
+back). Adam, gradients clipped at ``grad_clip``.
 
 A run folder: ``log.csv`` and ``tensorboard/`` (:class:`agents.runs.TrainingLog`: ``step, episodes, loss,
-accuracy, lr, seconds``; every ``valid_every`` steps ``valid_success``, ``valid_spl``,
-``valid_goal_progress`` of the greedy policy on ``valid_episodes`` episodes of ``valid_split``, through
-``moca_sim.envs.vdn.evaluate``), ``checkpoint.pt`` (kind ``nav-il``, every ``save_every`` steps and at the
-end, atomically) and ``metrics.json``. A run started again continues from its checkpoint exactly.
+accuracy, lr, seconds``; every ``valid_every`` steps ``valid_success``, ``valid_spl``, ``valid_goal_progress``
+of the greedy policy on ``valid_episodes`` episodes of ``valid_split``, through
+``moca_sim.envs.vdn.evaluate``; with ``data``, on the dataset's ``valid_split`` episodes, at most
+``valid_episodes`` of them, where it has that split, else on the sampler's), ``checkpoint.pt`` (kind
+``nav-il``, every ``save_every`` steps and at the end, atomically) and ``metrics.json``. A run started again
+continues from its checkpoint exactly.
 """
 
 from __future__ import annotations
@@ -30,7 +34,7 @@ import torch
 from agents import runs
 from agents.nav.agent import IL_KIND, RecurrentAgent
 from agents.nav.config import TINY_ENV, TINY_POLICY, PolicySizes, check_resumable, named
-from agents.nav.env import EnvConfig, teacher_action
+from agents.nav.env import DatasetEpisodes, EnvConfig, check_dataset_split, teacher_action, valid_env
 from agents.nav.policy import NavPolicy, NavPolicyConfig, as_tensors
 from moca_sim.errors import InvalidValueError, UnknownNameError
 
@@ -59,6 +63,7 @@ class ILConfig:
     valid_episodes: int = 20
     save_every: int = 25
     seed: int = 0
+    data: str | None = None
 
     def __post_init__(self) -> None:
         if self.forcing not in FORCING:
@@ -141,11 +146,14 @@ def imitation_loss(policy: NavPolicy, batch: dict) -> tuple[torch.Tensor, float]
     return loss, accuracy
 
 
-def validate(policy: NavPolicy, env_config: EnvConfig, split: str, episodes: int, seed: int) -> dict:
-    """The greedy recurrent policy's summary on ``episodes`` episodes of ``split`` (``moca_sim.envs.vdn.evaluate``)."""
+def validate(policy: NavPolicy, env_config: EnvConfig, split: str, episodes: int, seed: int,
+             data: str | None = None) -> dict:
+    """The greedy recurrent policy's summary on ``episodes`` episodes of ``split`` (``moca_sim.envs.vdn.evaluate``;
+    with ``data``, the dataset's episodes of ``split``, at most as many as it has, where it has that split)."""
     from moca_sim.envs.vdn import evaluate
 
-    env = env_config.with_split(split).make()
+    env = valid_env(env_config, split, data)
+    episodes = min(episodes, len(env)) if isinstance(env, DatasetEpisodes) else episodes
     try:
         was = policy.training
         _, summary = evaluate(env, RecurrentAgent(policy), episodes, seed)
@@ -161,6 +169,9 @@ def train_il(out_dir: str | Path, config: ILConfig | str = "cpu", resume: bool =
     from tqdm import tqdm
 
     config = named(CONFIGS, config, "nav-il")
+    if config.data is not None:
+        check_dataset_split(config.data, config.env.split)  # before anything is written
+        config = replace(config, data=str(Path(config.data).resolve()))
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     ckpt_path = out / runs.CHECKPOINT
@@ -169,7 +180,7 @@ def train_il(out_dir: str | Path, config: ILConfig | str = "cpu", resume: bool =
     if previous:
         check_resumable(previous["config"], config, FREE, ckpt_path)
     torch.manual_seed(config.seed)
-    env = config.env.make()
+    env = config.env.make(config.data)
     policy_config = config.sizes.for_env(env)
     policy = NavPolicy(policy_config)
     optimizer = torch.optim.Adam(policy.parameters(), lr=config.lr)
@@ -212,7 +223,8 @@ def train_il(out_dir: str | Path, config: ILConfig | str = "cpu", resume: bool =
                 row = {"step": state["step"], "episodes": state["episodes"], "loss": f"{state['loss']:.6f}",
                        "accuracy": f"{accuracy:.4f}", "lr": f"{config.lr:.3g}", "seconds": f"{state['seconds']:.2f}"}
                 if config.valid_split and (state["step"] % config.valid_every == 0 or state["step"] == total):
-                    summary = validate(policy, config.env, config.valid_split, config.valid_episodes, config.seed)
+                    summary = validate(policy, config.env, config.valid_split, config.valid_episodes, config.seed,
+                                       config.data)
                     last_valid = {k: summary[k] for k in ("success", "spl", "goal_progress")}
                     row |= {f"valid_{k}": f"{v:.4f}" for k, v in last_valid.items()}
                 log.write(row)
@@ -227,6 +239,8 @@ def train_il(out_dir: str | Path, config: ILConfig | str = "cpu", resume: bool =
                "accuracy": state["accuracy"], "train_seconds": round(state["seconds"], 1),
                "parameters": sum(p.numel() for p in policy.parameters()), "modality": config.sizes.modality,
                "forcing": config.forcing, **{f"valid_{k}": v for k, v in last_valid.items()}}
+    if config.data is not None:
+        metrics |= {"data": config.data, "data_split": config.env.split, "data_episodes": len(env)}
     (out / runs.METRICS).write_text(json.dumps(metrics, indent=2) + "\n")
     return metrics
 

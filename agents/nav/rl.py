@@ -4,8 +4,10 @@ checkpoint (IL pre-training, then RL fine-tuning): ``moca-sim train nav-a2c|nav-
 
 The environment is VDN-v0 unchanged (its reward: geodesic progress, the success bonus, the question cost),
 ``n_envs`` copies (``vec``: in this process or one worker process each), the first resetting to episodes
-0, 1, ... of ``seed``, the next of ``seed + 1``, ... (SB3 seeds worker i with seed + i). The policy acts in the
-whole action space, questions included.
+0, 1, ... of ``seed``, the next of ``seed + 1``, ... (SB3 seeds worker i with seed + i). With ``data``, a navigation
+dataset folder, each worker poses the dataset's ``env.split`` episodes instead of the sampler's, in an order
+fixed by its seed (:class:`~agents.nav.env.DatasetEpisodes`), and validation uses the dataset's
+``valid_split`` episodes where it has that split. The policy acts in the whole action space, questions included.
 
 A run folder: ``log.csv`` and ``tensorboard/`` (:class:`agents.runs.TrainingLog`, one row per update:
 ``step`` (environment steps so far, all workers), ``updates``, ``episodes``, the means over the episodes
@@ -33,7 +35,7 @@ import numpy as np
 from agents import runs
 from agents.nav.agent import IL_KIND, WindowAgent
 from agents.nav.config import TINY_ENV, TINY_POLICY, PolicySizes, check_resumable, named
-from agents.nav.env import EnvConfig
+from agents.nav.env import DatasetEpisodes, EnvConfig, check_dataset_split, valid_env
 from agents.nav.policy import NavPolicy, NavPolicyConfig
 from moca_sim.errors import InvalidValueError, UnknownNameError
 
@@ -74,6 +76,7 @@ class RLConfig:
     valid_split: str | None = "valid_seen"
     valid_episodes: int = 20
     seed: int = 0
+    data: str | None = None
 
     def __post_init__(self) -> None:
         if self.vec not in ("dummy", "subproc"):
@@ -228,6 +231,9 @@ def train_rl(algo: str, out_dir: str | Path, config: RLConfig | str = "cpu", res
 
     kind = kind_of(algo)
     config = named(CONFIGS[algo], config, kind)
+    if config.data is not None:
+        check_dataset_split(config.data, config.env.split)  # before anything is written
+        config = replace(config, data=str(Path(config.data).resolve()))
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     ckpt_path, zip_path = out / runs.CHECKPOINT, out / SB3_FILE
@@ -283,9 +289,11 @@ def train_rl(algo: str, out_dir: str | Path, config: RLConfig | str = "cpu", res
                "episodes": state["episodes"], "train_seconds": round(state["seconds"], 1),
                "parameters": sum(p.numel() for p in policy.parameters()), "init": config.init,
                **{f"train_{k}": v for k, v in state["last"].items()}}
+    if config.data is not None:
+        metrics |= {"data": config.data, "data_split": config.env.split}
     if config.valid_split:
         summary = evaluate_policy(policy, config.env.with_split(config.valid_split), config.valid_episodes,
-                                  config.seed, window=True)
+                                  config.seed, window=True, data=config.data)
         metrics |= {f"valid_{k}": summary[k] for k in ("success", "spl", "goal_progress")}
     (out / runs.METRICS).write_text(json.dumps(metrics, indent=2) + "\n")
     return metrics
@@ -294,15 +302,18 @@ def train_rl(algo: str, out_dir: str | Path, config: RLConfig | str = "cpu", res
 def _venv(config: RLConfig):
     from agents.nav.sb3 import make_venv
 
-    return make_venv(config.env, config.sizes.window, config.n_envs, config.vec)
+    return make_venv(config.env, config.sizes.window, config.n_envs, config.vec, config.data)
 
 
-def evaluate_policy(policy: NavPolicy, env_config: EnvConfig, episodes: int, seed: int, window: bool) -> dict:
-    """The greedy policy's summary on ``episodes`` episodes (``moca_sim.envs.vdn.evaluate``)."""
+def evaluate_policy(policy: NavPolicy, env_config: EnvConfig, episodes: int, seed: int, window: bool,
+                    data: str | None = None) -> dict:
+    """The greedy policy's summary on ``episodes`` episodes (``moca_sim.envs.vdn.evaluate``; with ``data``, the
+    dataset's episodes of ``env_config.split``, at most as many as it has, where it has that split)."""
     from agents.nav.agent import RecurrentAgent
     from moca_sim.envs.vdn import evaluate
 
-    env = env_config.make()
+    env = valid_env(env_config, env_config.split, data)
+    episodes = min(episodes, len(env)) if isinstance(env, DatasetEpisodes) else episodes
     try:
         _, summary = evaluate(env, WindowAgent(policy) if window else RecurrentAgent(policy), episodes, seed)
     finally:

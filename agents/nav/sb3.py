@@ -52,17 +52,19 @@ class HistoryWrapper(gymnasium.Wrapper):
         return self.history.push(int(np.asarray(action).item()), obs), reward, terminated, truncated, info
 
 
-def make_env(env_config: EnvConfig, window: int) -> gymnasium.Env:
-    """One wrapped environment (a top-level function, so that subprocess workers can pickle it)."""
-    return HistoryWrapper(env_config.make(), window)
+def make_env(env_config: EnvConfig, window: int, data: str | None = None) -> gymnasium.Env:
+    """One wrapped environment (a top-level function, so that subprocess workers can pickle it); with ``data``,
+    posing that navigation dataset's episodes (:class:`~agents.nav.env.DatasetEpisodes`)."""
+    return HistoryWrapper(env_config.make(data), window)
 
 
-def make_venv(env_config: EnvConfig, window: int, n_envs: int, vec: str = "dummy"):
+def make_venv(env_config: EnvConfig, window: int, n_envs: int, vec: str = "dummy", data: str | None = None):
     """``n_envs`` wrapped environments as an SB3 VecEnv: ``dummy`` (in this process) or ``subproc`` (one worker
-    process each, started by ``forkserver`` so that no worker inherits a rendering context)."""
+    process each, started by ``forkserver`` so that no worker inherits a rendering context); ``data``: a
+    navigation dataset whose ``env_config.split`` episodes they pose instead of their sampler's."""
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
-    fns = [functools.partial(make_env, env_config, window) for _ in range(n_envs)]
+    fns = [functools.partial(make_env, env_config, window, data) for _ in range(n_envs)]
     if vec == "subproc" and n_envs > 1:
         return SubprocVecEnv(fns, start_method="forkserver")
     return DummyVecEnv(fns)

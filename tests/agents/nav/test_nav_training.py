@@ -146,4 +146,4 @@ def test_the_cli_refuses_an_unknown_config_and_a_dataset(tmp_path, capsys):
         main(["train", "nav-il", "--out", str(tmp_path), "--config", "gpu"])
     assert "invalid choice: 'gpu'" in capsys.readouterr().err
     assert main(["train", "a2c", "--out", str(tmp_path), "--data", str(tmp_path)]) == 2
-    assert "do not read navigation datasets yet" in capsys.readouterr().err
+    assert "is not a dataset folder" in capsys.readouterr().err
