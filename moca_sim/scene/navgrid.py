@@ -88,15 +88,7 @@ def build_nav_grid(spec: SceneSpec, radius: float = AGENT_RADIUS, step: float = 
     if not free:
         return NavGrid(step, ())
     cx, cy = (min(xs) + max(xs)) / 2, (min(ys) + max(ys)) / 2
-    start = min(sorted(free), key=lambda c: (c[0] * step - cx) ** 2 + (c[1] * step - cy) ** 2)
-    seen, queue = {start}, deque([start])
-    while queue:
-        i, j = queue.popleft()
-        for c in ((i + 1, j), (i - 1, j), (i, j + 1), (i, j - 1)):
-            if c in free and c not in seen:
-                seen.add(c)
-                queue.append(c)
-    return NavGrid(step, tuple(sorted(seen)))
+    return _connected_from(free, step, cx, cy)
 
 
 def wall_segments(spec: SceneSpec) -> np.ndarray:
@@ -170,6 +162,11 @@ def house_nav_grid(spec: SceneSpec, radius: float = AGENT_RADIUS, step: float = 
     room = spec.rooms[0].footprint
     cx = (min(p[0] for p in room) + max(p[0] for p in room)) / 2
     cy = (min(p[1] for p in room) + max(p[1] for p in room)) / 2
+    return _connected_from(free, step, cx, cy)
+
+
+def _connected_from(free: set, step: float, cx: float, cy: float) -> NavGrid:
+    """The grid of the free cells connected (4-neighbours) to the free cell nearest (cx, cy)."""
     start = min(sorted(free), key=lambda c: (c[0] * step - cx) ** 2 + (c[1] * step - cy) ** 2)
     seen, queue = {start}, deque([start])
     while queue:

@@ -31,7 +31,6 @@ from moca_sim.arm.robot import FINGER_OPEN, add_robot, restore_servos
 from moca_sim.catalog import get_class
 from moca_sim.sim import effects
 from moca_sim.sim.metadata import receptacle_chain
-from moca_sim.sim.slicing import sliced_spec
 
 if TYPE_CHECKING:
     from moca_sim.sim.simulator import Simulator
@@ -258,18 +257,7 @@ class ArmMode:
         sim.state_changed()
         if not outcome.ok:
             return False, outcome.message
-        adr = sim.built.free_qpos[object_id]
-        pos, quat = sim.data.qpos[adr:adr + 3].copy(), sim.data.qpos[adr + 3:adr + 7]
-        yaw = np.degrees(2 * np.arctan2(quat[3], quat[0]))
-        before = sim.states[object_id]
-        spec, pieces = sliced_spec(sim.spec, object_id, pos, float(yaw))
-        sim.replace_spec(spec)
-        for piece in pieces:
-            st = sim.states[piece]
-            st.isSliced, st.isCooked, st.temperature = True, before.isCooked, before.temperature
-            sim.states.refresh_look(piece)
-        effects._run(sim, effects.PUT_SETTLE)
-        return True, ""
+        return effects.finish_slice(sim, object_id)
 
 
 def _spread(spots, apart: float = effects.PUT_APART,

@@ -317,6 +317,12 @@ def slice_object(sim: Simulator, object_id: str) -> tuple[bool, str]:
         return False, f"{object_id} is already sliced"
     if object_id == held:
         return False, "put the object down before slicing it"
+    return finish_slice(sim, object_id)
+
+
+def finish_slice(sim, object_id: str) -> tuple[bool, str]:
+    """Replace ``object_id`` by its slices where it lies (they inherit its cooked state and temperature)
+    and let them settle; the step's outcome. The one place a slice happens, in abstract and arm mode."""
     adr = sim.built.free_qpos[object_id]
     pos, quat = sim.data.qpos[adr:adr + 3].copy(), sim.data.qpos[adr + 3:adr + 7]
     yaw = np.degrees(2 * np.arctan2(quat[3], quat[0]))
