@@ -8,8 +8,9 @@ so running this again after an interruption continues (finished steps are skippe
 2. ``train maskgen`` (ResNet-18 from scratch) and ``features`` (its frozen backbone on every frame);
 3. ``train seq2seq``, ``train moca`` and MOCA's four training ablations;
 4. ``eval`` each row's agent on valid_seen and valid_unseen (the two inference ablations and the
-   oracle-perception rows reuse MOCA's and Seq2Seq's checkpoints), and the random and expert-replay
-   baselines as floor and ceiling;
+   oracle-perception rows reuse MOCA's and Seq2Seq's checkpoints), the random and expert-replay
+   baselines as floor and ceiling, and the expert's actions with the mask generator's masks (the
+   ceiling perception sets: ``expert-learned-masks``);
 5. write the tables from the runs' ``summary.json`` and ``metrics.json`` into ``--doc``, between
    its ``results.py`` markers (the text around them is kept), each success rate with its Wilson 95 %
    interval, and beside the doc the training curves of the policies (``results_curves.png``) and of
@@ -50,6 +51,7 @@ class Row:
     agent: str
     run: str | None  # the policy run folder (None: nothing trained)
     train: tuple[str, ...] = ()  # moca-sim train arguments after the model name's position
+    maskgen: bool = False  # evaluated with the mask generator's checkpoint (an agent with no policy)
 
 
 #: The rows also evaluated subgoal by subgoal.
@@ -71,6 +73,7 @@ ROWS = (
     Row("MOCA w/o colour swap", "moca", "moca_no_colour_swap", ("moca", "--ablation", "no-colour-swap")),
     Row("Seq2Seq with ground-truth masks", "seq2seq-oracle-masks", "seq2seq", ()),
     Row("MOCA with ground-truth masks", "moca-oracle-masks", "moca", ()),
+    Row("Expert actions with learned masks (perception ceiling)", "expert-learned-masks", None, maskgen=True),
     Row("Expert replay (ceiling)", "expert", None),
 )
 
@@ -179,6 +182,9 @@ def plan(args: argparse.Namespace) -> list[Job]:
             if row.run:
                 argv[-1:-1] = ["--checkpoint", str(out / "runs" / row.run / "checkpoint.pt")]
                 after = (f"train:{row.run}",)
+            elif row.maskgen:
+                argv[-1:-1] = ["--checkpoint", str(maskgen)]
+                after = ("maskgen",)
             jobs.append(Job(f"eval:{_slug(row.label)}:{split}", argv, eval_dir(out, row, split) / "summary.json", after,
                             episodes=args.episodes))
     for row in ROWS:  # where the two agents part: ALFRED's subgoal evaluation (the expert up to each subgoal)

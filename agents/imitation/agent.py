@@ -44,11 +44,11 @@ import torch
 import torch.nn.functional as F
 
 from agents.imitation.train import load_policy
-from agents.maskgen.model import peak_region
 from agents.maskgen.train import maskgen_from_checkpoint
-from agents.moca.association import choose_instance, random_instance
+from agents.moca.association import choose_instance
 from agents.moca.model import START_ACTION
 from agents.moca.obstruction import ObstructionDetector
+from agents.moca.perception import ASSOCIATIONS, class_mask
 from moca_sim.data.datasets import ACTION_VOCAB, CLASS_VOCAB
 from moca_sim.errors import InvalidValueError
 from moca_sim.eval.agent import AgentAction, EpisodeStart, Observation
@@ -59,7 +59,6 @@ from moca_sim.sim.actions import ALFRED_NAMES, INTERACTION, STOP, canonical_acti
 _NOT_ACTIONS = [ACTION_VOCAB.index("<<pad>>"), ACTION_VOCAB.index("<<seg>>")]
 #: Simulator action name → ACTION_VOCAB index, for the obstruction detector.
 _SIM_INDEX = {canonical_action(name): k for k, name in enumerate(ACTION_VOCAB) if not name.startswith("<<")}
-ASSOCIATIONS = ("time", "random")
 MASKS = ("learned", "oracle")
 _CLASS_INDEX = {name: k for k, name in enumerate(CLASS_VOCAB)}
 
@@ -204,28 +203,15 @@ class PolicyAgent:
             self.obstruction.update(observation.rgb, name)
 
     def _object_centric_mask(self, action: str, class_logits: torch.Tensor, pixels: torch.Tensor) -> AgentAction:
-        """The mask of the predicted class's instance (eq. 5, or drawn at random) in the frame ``pixels``
-        (1, 3, H, W); if none is detected, the region around the peak of that class's probability
-        (:func:`~agents.maskgen.model.peak_region`), which finds small objects the argmax misses."""
+        """The mask of the predicted class's instance in the frame ``pixels`` (1, 3, H, W)
+        (:func:`~agents.moca.perception.class_mask`)."""
         probs = class_logits.softmax(0)
         probs[0] = 0  # <<none>> is never an interaction's target
         target = int(probs.argmax())
-        ((detections, class_probs),) = self.maskgen.predict_with_probs(pixels)
-        mask = None
-        if detections:
-            masks = np.stack([d.mask for d in detections])
-            classes = np.array([d.class_id for d in detections])
-            if self.association == "time":
-                mask, self.associated = choose_instance(masks, np.array([d.score for d in detections]), classes, target,
-                                                        self.associated)
-            else:
-                mask = random_instance(masks, classes, target, self.rng)
-        note = f"class {CLASS_VOCAB[target]} ({float(probs[target]):.2f})"
-        if mask is None:  # no instance of the class: the region around its probability's peak, if any
-            mask = peak_region(class_probs[target])
-            note += ", not detected" + (": its peak region" if mask is not None else "")
-        return AgentAction(action, np.zeros(pixels.shape[-2:], bool) if mask is None else mask, note=note)
-
+        chosen = class_mask(self.maskgen, pixels, target, self.associated, self.association, self.rng)
+        self.associated = chosen.associated
+        return AgentAction(action, chosen.mask, note=f"class {CLASS_VOCAB[target]} ({float(probs[target]):.2f})"
+                           + chosen.how)
 
     def _oracle_class_mask(self, action: str, class_logits: torch.Tensor, observation: Observation) -> AgentAction:
         """The ground-truth mask of the predicted class's visible instance that eq. 5 picks (scores:

@@ -37,8 +37,13 @@ def test_plan_has_every_row_trained_once_and_evaluated_on_both_splits(results, t
     assert len(subgoals) == 4 and all("--subgoals" in j.argv for j in subgoals)
     agents = {j.argv[j.argv.index("--agent") + 1] for j in evals}
     assert agents == {"random", "expert", "seq2seq", "moca", "moca-random-instance", "moca-no-obstruction",
-                      "seq2seq-oracle-masks", "moca-oracle-masks"}
+                      "seq2seq-oracle-masks", "moca-oracle-masks", "expert-learned-masks"}
     maskgen = next(j for j in jobs if j.name == "maskgen")
+    perception_ceiling = [j for j in evals if "expert-learned-masks" in j.argv]
+    checkpoint = str(maskgen.done.parent / "checkpoint.pt")
+    assert len(perception_ceiling) == 2
+    assert all(j.after == ("maskgen",) and j.argv[j.argv.index("--checkpoint") + 1] == checkpoint
+               for j in perception_ceiling)
     assert maskgen.after == ("perception",)  # it trains on the perception frames too
     names = [j.name for j in jobs]
     for job in jobs:  # every job comes after what it waits for
