@@ -289,6 +289,11 @@ def cmd_viz(args: argparse.Namespace) -> int:
     from moca_sim.viz.agent_plot import plot_agents
     from moca_sim.viz.episode_video import episode_video
 
+    if args.nav_trace:
+        from moca_sim.viz.nav_trace import nav_trace_video
+
+        print(f"wrote {nav_trace_video(args.nav_trace, args.out, args.fps)}")
+        return 0
     if args.compare:
         summaries = {}
         for folder in args.compare:
@@ -459,6 +464,8 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--run", help="an evaluation folder (moca-sim eval --out)")
     p.add_argument("--episode", default="0", help="the episode: its index in the split or its task_id (default 0)")
     p.add_argument("--compare", nargs="+", metavar="DIR", help="evaluation folders to compare in one plot")
+    p.add_argument("--nav-trace", metavar="FILE", help="a navigation episode's trace (moca_sim.viz.nav_trace: each "
+                   "step's action, question, oracle's answer or self-answer and ask probability) to draw as a video")
     p.add_argument("--metric", default="success_rate", help="metric to plot with --compare (default success_rate)")
     p.add_argument("--fps", type=float, default=4, help="video frames per second (default 4)")
     p.add_argument("--out", required=True, help="output file (.mp4 for --run, .png for --compare)")

@@ -47,13 +47,32 @@ def _il_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--forcing", choices=["teacher", "student"], default=None,
                    help="teacher forcing (walk the teacher's actions) or student forcing (sample the policy's); "
                    "default: the config's (cpu: teacher, paper: student)")
+    p.add_argument("--instruction-style", choices=["route", "goal", "dialog"], default=None,
+                   help="the language the policy reads: R2R-like route (what the speaker writes), REVERIE-like goal "
+                   "or CVDN-like dialog start (the default)")
+    p.add_argument("--augment", metavar="SPEAKER_CHECKPOINT",
+                   help="a speaker checkpoint (moca-sim train speaker): add speaker-labelled paths sampled in the "
+                   "training houses to every batch")
+    p.add_argument("--augment-episodes", type=int, default=None,
+                   help="speaker-labelled episodes per batch with --augment (default: the batch's size)")
+    p.add_argument("--counterfactual", choices=["interp", "rerender"], default=None,
+                   help="add the counterfactual objective: interp (features interpolated with another training "
+                   "scene's by the minimal intervention, seed 003) or rerender (the same house and path restyled)")
+    p.add_argument("--cf-weight", type=float, default=None,
+                   help="the counterfactual term's weight alpha/(1-alpha) (default 5, the paper's)")
+    p.add_argument("--rl-weight", type=float, default=None,
+                   help="lambda: add an A2C term on episodes sampled from the policy (IL+RL; with "
+                   "--counterfactual, also under the intervention); default 0 (imitation only)")
 
 
 def _train_il(args: argparse.Namespace) -> int:
     from agents.nav.il import CONFIGS, train_il, with_overrides
 
     config = with_overrides(CONFIGS[args.config], modality=args.modality, split=args.split, forcing=args.forcing,
-                            max_steps=args.max_steps, data=args.data)
+                            max_steps=args.max_steps, data=args.data, augment=args.augment,
+                            augment_episodes=args.augment_episodes, counterfactual=args.counterfactual,
+                            cf_weight=args.cf_weight, rl_weight=args.rl_weight,
+                            instruction_style=args.instruction_style)
     return _report(train_il(args.out, config, resume=not args.restart, progress=not args.quiet), args.out)
 
 

@@ -64,6 +64,15 @@ class ILConfig:
     save_every: int = 25
     seed: int = 0
     data: str | None = None
+    #: A ``speaker`` checkpoint: add ``augment_episodes`` speaker-labelled episodes to each batch
+    #: (:mod:`agents.speaker.augment`; None: ``batch_episodes``).
+    augment: str | None = None
+    augment_episodes: int | None = None
+    #: ``interp`` or ``rerender``: add the counterfactual term, weighted ``cf_weight`` (α/(1−α); None: 5), and with
+    #: ``rl_weight`` λ (None: 0) the A2C terms (IL+RL) of :mod:`agents.counterfactual.objective`.
+    counterfactual: str | None = None
+    cf_weight: float | None = None
+    rl_weight: float | None = None
 
     def __post_init__(self) -> None:
         if self.forcing not in FORCING:
@@ -83,6 +92,8 @@ TINY = ILConfig(sizes=TINY_POLICY, env=TINY_ENV, batch_episodes=2, lr=3e-3, step
 CONFIGS = {"cpu": CPU, "paper": PAPER, "tiny": TINY}
 #: Fields a resumed run may change.
 FREE = ("steps", "max_steps", "valid_split", "valid_every", "valid_episodes", "save_every")
+#: The log's further columns with a counterfactual or RL term.
+CF_COLUMNS = ("cf_loss", "rl_loss", "rl_cf_loss")
 
 
 def rollout(env, policy: NavPolicy, indices: list[int], seed: int, forcing: str,
@@ -172,6 +183,13 @@ def train_il(out_dir: str | Path, config: ILConfig | str = "cpu", resume: bool =
     if config.data is not None:
         check_dataset_split(config.data, config.env.split)  # before anything is written
         config = replace(config, data=str(Path(config.data).resolve()))
+    extended = config.counterfactual is not None or bool(config.rl_weight)
+    if config.counterfactual is not None:
+        from agents.counterfactual.objective import check_mode
+
+        check_mode(config.counterfactual, config.env, config.data)  # before anything is written
+    if config.augment is not None:
+        runs.read_checkpoint(config.augment, "speaker")
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     ckpt_path = out / runs.CHECKPOINT
@@ -181,6 +199,19 @@ def train_il(out_dir: str | Path, config: ILConfig | str = "cpu", resume: bool =
         check_resumable(previous["config"], config, FREE, ckpt_path)
     torch.manual_seed(config.seed)
     env = config.env.make(config.data)
+    extra = augmenter = None
+    if extended:
+        from agents.counterfactual.objective import CF_WEIGHT, Counterfactuals, ResetLog
+
+        env = ResetLog(env)
+        extra = Counterfactuals(config.counterfactual, config.env, config.seed,
+                                CF_WEIGHT if config.cf_weight is None else config.cf_weight, config.rl_weight or 0.0,
+                                config.data)
+    if config.augment is not None:
+        from agents.speaker.augment import Augmenter
+
+        augmenter = Augmenter(config.augment, config.env, config.seed,
+                              config.augment_episodes or config.batch_episodes)
     policy_config = config.sizes.for_env(env)
     policy = NavPolicy(policy_config)
     optimizer = torch.optim.Adam(policy.parameters(), lr=config.lr)
@@ -202,7 +233,7 @@ def train_il(out_dir: str | Path, config: ILConfig | str = "cpu", resume: bool =
 
     policy.train()
     try:
-        with (runs.TrainingLog(out, LOG_COLUMNS, state["step"] if resuming else None) as log,
+        with (runs.TrainingLog(out, LOG_COLUMNS + CF_COLUMNS * extended, state["step"] if resuming else None) as log,
               tqdm(total=total, initial=min(state["step"], total), disable=not progress, desc="nav-il",
                    unit="step") as bar):
             while state["step"] < total:
@@ -210,8 +241,20 @@ def train_il(out_dir: str | Path, config: ILConfig | str = "cpu", resume: bool =
                 step = state["step"]
                 indices = [step * config.batch_episodes + b for b in range(config.batch_episodes)]
                 generator = runs.seeded_generator(config.seed, _STUDENT, step)
+                if extra is not None:
+                    env.history.clear()
                 batch = rollout(env, policy, indices, config.seed, config.forcing, generator)
+                factual = batch
+                if augmenter is not None:
+                    from agents.speaker.augment import concat
+
+                    batch = concat(batch, augmenter.batch(policy, step), policy_config.pad)
                 loss, accuracy = imitation_loss(policy, batch)
+                logged: dict = {}
+                if extra is not None:
+                    scenes, episodes = zip(*env.history[:len(indices)], strict=True)
+                    term, logged = extra.loss(policy, env, factual, indices, step, list(scenes), list(episodes))
+                    loss = loss + term
                 optimizer.zero_grad(set_to_none=True)
                 loss.backward()
                 torch.nn.utils.clip_grad_norm_(policy.parameters(), config.grad_clip)
@@ -222,6 +265,7 @@ def train_il(out_dir: str | Path, config: ILConfig | str = "cpu", resume: bool =
                 state["seconds"] += time.perf_counter() - t0
                 row = {"step": state["step"], "episodes": state["episodes"], "loss": f"{state['loss']:.6f}",
                        "accuracy": f"{accuracy:.4f}", "lr": f"{config.lr:.3g}", "seconds": f"{state['seconds']:.2f}"}
+                row |= {k: f"{v:.6f}" for k, v in logged.items()}
                 if config.valid_split and (state["step"] % config.valid_every == 0 or state["step"] == total):
                     summary = validate(policy, config.env, config.valid_split, config.valid_episodes, config.seed,
                                        config.data)
@@ -235,12 +279,17 @@ def train_il(out_dir: str | Path, config: ILConfig | str = "cpu", resume: bool =
             save()
     finally:
         env.close()
+        for part in (extra, augmenter):
+            if part is not None:
+                part.close()
     metrics = {"kind": IL_KIND, "step": state["step"], "episodes": state["episodes"], "loss": state["loss"],
                "accuracy": state["accuracy"], "train_seconds": round(state["seconds"], 1),
                "parameters": sum(p.numel() for p in policy.parameters()), "modality": config.sizes.modality,
                "forcing": config.forcing, **{f"valid_{k}": v for k, v in last_valid.items()}}
     if config.data is not None:
         metrics |= {"data": config.data, "data_split": config.env.split, "data_episodes": len(env)}
+    metrics |= {k: getattr(config, k) for k in ("augment", "counterfactual", "cf_weight", "rl_weight")
+                if getattr(config, k) is not None}
     (out / runs.METRICS).write_text(json.dumps(metrics, indent=2) + "\n")
     return metrics
 
@@ -252,4 +301,6 @@ def with_overrides(config: ILConfig, **changes) -> ILConfig:
         config = replace(config, sizes=replace(config.sizes, modality=changes.pop("modality")))
     if "split" in changes:
         config = replace(config, env=config.env.with_split(changes.pop("split")))
+    if "instruction_style" in changes:
+        config = replace(config, env=replace(config.env, instruction_style=changes.pop("instruction_style")))
     return replace(config, **changes)

@@ -47,6 +47,7 @@ EXAMPLES = {
     ("simulator.md", "oracle = Oracle(sim, mug)"): "test_oracle_example",
     ("arm.md", 'interaction_mode="arm"'): "test_arm_guide_example",
     ("navigation.md", 'gym.make("MocaSim/VDN-v0"'): "test_vdn_example",
+    ("speaker_counterfactual.md", "restyle(spec, seed=3)"): "tests/scene/test_restyle.py",
 }
 
 

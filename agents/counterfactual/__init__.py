@@ -1,0 +1,1 @@
+"""Counterfactual training of the navigation policy (seed 003): interpolated observations and re-rendered houses."""

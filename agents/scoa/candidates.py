@@ -1,0 +1,127 @@
+"""WaTA's question candidates, made on the fly from the current view: what the project's mask generator detects
+and where, filled into the oracle's yes/no template ("Should I go {direction} to the {object}?").
+
+The detector is :class:`agents.maskgen.MaskGenerator` (never the simulator's ground truth): each detection's class
+and the side of the frame its mask's centre lies in (the left, middle or right third: ``left``, ``ahead``,
+``right``) make one question. Beside them, the four yes/no questions about the episode's target, one per
+direction of :data:`moca_sim.dialog.DIRECTIONS` (the questions ``MocaSim/VDN-v0``'s own ``Ask`` actions put), so
+that there is always something to ask. A (class, direction) pair is asked once; the first ``limit`` candidates
+are kept, the target's first, then the detections best score first.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from agents.maskgen.model import MaskGenerator
+from agents.maskgen.train import maskgen_from_checkpoint, read_checkpoint
+from moca_sim.dialog.questions import DIRECTIONS, Question
+from moca_sim.errors import InvalidValueError
+from moca_sim.language.vocab import Vocab, tokenize
+
+#: The side of the frame a detection's centre lies in, by thirds of its width.
+SIDES = ("left", "ahead", "right")
+#: The words of a question's id row (the template's longest question is well under this).
+QUESTION_LENGTH = 12
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """One question the agent may ask: the question, its direction, and where it came from (``target``: one of
+    the four about the episode's target; ``view``: a detection of the current frame)."""
+
+    question: Question
+    source: str
+
+    @property
+    def direction(self) -> str:
+        return self.question.direction
+
+
+@dataclass(frozen=True)
+class DetectorConfig:
+    """The mask generator WaTA detects with: a ``maskgen`` checkpoint (``moca-sim train maskgen``; ``reference``
+    names the committed one), or, with ``checkpoint`` None, an untrained one of ``width`` and ``input_size``
+    initialised from ``seed`` (the tests: its detections are arbitrary, but deterministic); detections under
+    ``min_pixels`` are dropped."""
+
+    checkpoint: str | None = "reference"
+    width: float = 0.125
+    input_size: int = 32
+    seed: int = 0
+    min_pixels: int = 4
+
+
+def build_detector(config: DetectorConfig) -> MaskGenerator:
+    """The detector of ``config``, in eval mode."""
+    if config.checkpoint is not None:
+        return maskgen_from_checkpoint(read_checkpoint(config.checkpoint))
+    with torch.random.fork_rng():
+        torch.manual_seed(config.seed)
+        return MaskGenerator(width=config.width, input_size=config.input_size).eval()
+
+
+def detector_state(model: MaskGenerator) -> dict:
+    """A detector as a checkpoint embeds it (so that a policy checkpoint is evaluated without its detector's file)."""
+    return {"n_classes": model.n_classes, "width": model.width, "input_size": model.input_size,
+            "model": model.state_dict()}
+
+
+def detector_from_state(state: dict) -> MaskGenerator:
+    """The detector a checkpoint embeds (:func:`detector_state`), in eval mode."""
+    model = MaskGenerator(state["n_classes"], state["width"], state["input_size"])
+    model.load_state_dict(state["model"])
+    return model.eval()
+
+
+def side_of(mask: np.ndarray) -> str:
+    """The third of the frame (:data:`SIDES`) that a mask's centre of mass lies in."""
+    cols = np.nonzero(mask)[1]
+    if cols.size == 0:
+        raise InvalidValueError("an empty detection mask has no side")
+    return SIDES[min(2, int(3 * cols.mean() / mask.shape[1]))]
+
+
+def view_questions(detector: MaskGenerator, rgb: np.ndarray, min_pixels: int = 4) -> list[tuple[Question, float]]:
+    """The detector's questions about one frame (H×W×3 uint8): a yes/no question per detected (class, side),
+    with the best detection's score, best first."""
+    found: dict[tuple[str, str], float] = {}
+    for det in detector.predict(rgb, min_pixels=min_pixels)[0]:
+        key = (det.class_name, side_of(det.mask))
+        found[key] = max(found.get(key, 0.0), det.score)
+    ranked = sorted(found.items(), key=lambda kv: (-kv[1], kv[0]))
+    return [(Question("yes_no", cls, side), score) for (cls, side), score in ranked]
+
+
+def candidates(target_class: str | None, seen: list[tuple[Question, float]], limit: int) -> list[Candidate]:
+    """The candidates of one step (see the module doc): the target's four, then the view's, at most ``limit``."""
+    if limit < 1:
+        raise InvalidValueError(f"the candidate limit must be >= 1, got {limit!r}")
+    out: list[Candidate] = []
+    asked: set[tuple[str, str]] = set()
+    if target_class is not None:
+        for d in DIRECTIONS:
+            out.append(Candidate(Question("yes_no", target_class, d), "target"))
+            asked.add((target_class, d))
+    for question, _ in seen:
+        if (question.object_type, question.direction) not in asked:
+            out.append(Candidate(question, "view"))
+            asked.add((question.object_type, question.direction))
+    return out[:limit]
+
+
+def encode_texts(texts: list[str], vocab: Vocab, rows: int, length: int = QUESTION_LENGTH) -> tuple[np.ndarray,
+                                                                                                     np.ndarray]:
+    """Token ids (rows, length) of ``texts`` (0-padded, cut at ``length``) and which rows hold one (rows,)."""
+    if len(texts) > rows:
+        raise InvalidValueError(f"{len(texts)} texts do not fit {rows} rows")
+    ids = np.zeros((rows, length), np.int64)
+    for k, text in enumerate(texts):
+        words = vocab.encode(tokenize(text))[:length]
+        ids[k, :len(words)] = words
+    valid = np.zeros(rows, bool)
+    valid[:len(texts)] = True
+    return ids, valid

@@ -1,0 +1,135 @@
+"""SCoA's training settings, their presets (``cpu``, ``paper``, ``tiny``) and reading a saved config back."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import numbers
+from dataclasses import dataclass, field
+
+import gymnasium
+
+from agents.nav.env import EnvConfig
+from agents.scoa.baselines import GATES, Gate
+from agents.scoa.candidates import DetectorConfig
+from agents.scoa.policy import NO, YES, ScoaPolicyConfig
+from moca_sim.errors import InvalidValueError, check_choice
+from moca_sim.language.vocab import tokenize
+
+#: SCoA's environment: 4-room houses, the REVERIE-like goal description ("Find the figurine on the side table.")
+#: and no recorded dialog: SCoA learns to ask instead of reading annotated exchanges.
+SCOA_ENV = EnvConfig(rooms=4, instruction_style="goal")
+
+
+@dataclass(frozen=True)
+class ScoaSizes:
+    """The network's sizes (:class:`~agents.scoa.policy.ScoaPolicyConfig` less what the environment fixes)."""
+
+    word_dim: int = 32
+    hidden: int = 64
+    frame_dim: int = 64
+    question_dim: int = 64
+    channels: tuple[int, int, int] = (16, 32, 32)
+    patches: tuple[int, int] = (2, 3)
+    action_dim: int = 16
+    candidates: int = 12
+    tau: float = 1.0
+
+    def for_env(self, env: gymnasium.Env) -> ScoaPolicyConfig:
+        """The full policy config for ``env``: its vocabulary, the moves and ``Stop``, the self-answers' words."""
+        from moca_sim.envs.vdn import MOVES
+
+        vocab = env.unwrapped.vocab
+        return ScoaPolicyConfig(vocab_size=len(vocab), n_actions=len(MOVES), yes_ids=tuple(vocab.encode(tokenize(YES))),
+                                no_ids=tuple(vocab.encode(tokenize(NO))), **dataclasses.asdict(self))
+
+
+def _number(what: str, value: object, low: float, high: float) -> float:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value) or not (
+            low <= value <= high):
+        raise InvalidValueError(f"{what} must be a number in [{low}, {high}], got {value!r}")
+    return float(value)
+
+
+@dataclass(frozen=True)
+class ScoaConfig:
+    """SCoA's training (eqs. 10–12): ``updates`` optimiser updates of ``batch_episodes`` episodes each, the first
+    ``il_updates`` teacher-forced imitation only (``L_IL``), the rest with actions sampled from the policy and
+    ``L_IL + rl_weight · L_RL`` (``max_updates``: stop a run sooner; a later run with more continues).
+
+    The joint reward is the paper's: ``progress_reward`` (+) when an action shortens the shortest path to the goal
+    (in actions) and (−) otherwise (``Stop``: + on success), plus ``question_penalty`` per question. ``epsilon`` is
+    eq. 2's entropy threshold (normalised entropy), ``gamma`` the discount, ``critic_weight`` λ_RL. ``weta_loss`` /
+    ``wata_loss`` False train without ``L_WeTA`` / ``L_WaTA`` (the ablations); ``train_gate`` is the gate the
+    rollouts ask with (SCoA's: ``learned``)."""
+
+    sizes: ScoaSizes = field(default_factory=ScoaSizes)
+    env: EnvConfig = SCOA_ENV
+    detector: DetectorConfig = field(default_factory=DetectorConfig)
+    updates: int = 1500
+    il_updates: int = 300
+    max_updates: int | None = None
+    batch_episodes: int = 2
+    lr: float = 1e-3
+    grad_clip: float = 5.0
+    gamma: float = 0.95
+    critic_weight: float = 0.5
+    rl_weight: float = 1.0
+    epsilon: float = 0.5
+    progress_reward: float = 2.0
+    question_penalty: float = -1.0
+    weta_loss: bool = True
+    wata_loss: bool = True
+    train_gate: str = "learned"
+    valid_split: str | None = "valid_seen"
+    valid_every: int = 100
+    valid_episodes: int = 10
+    save_every: int = 25
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        check_choice("training gate", self.train_gate, GATES)
+        _number("epsilon", self.epsilon, 0.0, 1.0)
+        _number("gamma", self.gamma, 0.0, 1.0)
+        _number("progress_reward", self.progress_reward, 0.0, math.inf)
+        _number("question_penalty (a cost, added to the reward)", self.question_penalty, -math.inf, 0.0)
+        _number("rl_weight", self.rl_weight, 0.0, math.inf)
+        for name in ("updates", "batch_episodes", "save_every", "valid_every", "valid_episodes"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise InvalidValueError(f"{name} must be an integer >= 1, got {value!r}")
+        if isinstance(self.il_updates, bool) or not isinstance(self.il_updates, int) or self.il_updates < 0:
+            raise InvalidValueError(f"il_updates must be an integer >= 0, got {self.il_updates!r}")
+
+    @property
+    def gate(self) -> Gate:
+        return Gate(self.train_gate, seed=self.seed)
+
+
+#: Sized for a 2-core CPU: 64×64 frames of 4-room houses, 1,500 updates of 2 episodes (300 of imitation first), the mask
+#: generator of ``moca-sim train maskgen`` as detector (the committed reference checkpoint).
+CPU = ScoaConfig()
+#: Nearer the paper's sizes (d_l 512, a larger CNN, N = 36 candidates), meant for a GPU.
+PAPER = ScoaConfig(sizes=ScoaSizes(word_dim=300, hidden=512, frame_dim=512, question_dim=512, channels=(32, 64, 128),
+                                   patches=(3, 6), action_dim=32, candidates=36),
+                   env=dataclasses.replace(SCOA_ENV, size=128, max_steps=100), updates=20000, il_updates=2000,
+                   batch_episodes=8, lr=1e-4, valid_every=500, valid_episodes=100, save_every=100)
+#: A few updates in one kitchen at 40×40 with an untrained, seeded detector (the tests).
+TINY = ScoaConfig(sizes=ScoaSizes(word_dim=8, hidden=16, frame_dim=16, question_dim=16, channels=(4, 8, 8),
+                                  action_dim=4, candidates=6),
+                  env=EnvConfig(room_types=("Kitchen",), scene_seeds=(0, 1), size=40, max_steps=12,
+                                instruction_style="goal"),
+                  detector=DetectorConfig(checkpoint=None), updates=4, il_updates=2, batch_episodes=1, lr=3e-3,
+                  valid_every=4, valid_episodes=1, save_every=2)
+CONFIGS = {"cpu": CPU, "paper": PAPER, "tiny": TINY}
+#: Fields a resumed run may change.
+FREE = ("updates", "max_updates", "valid_split", "valid_every", "valid_episodes", "save_every")
+
+
+def config_from_dict(data: dict) -> ScoaConfig:
+    """A :class:`ScoaConfig` from its ``asdict`` form (as a checkpoint stores it)."""
+    kwargs = dict(data)
+    kwargs["env"] = EnvConfig(**kwargs["env"])
+    kwargs["sizes"] = ScoaSizes(**kwargs["sizes"])
+    kwargs["detector"] = DetectorConfig(**kwargs["detector"])
+    return ScoaConfig(**kwargs)

@@ -1,0 +1,200 @@
+"""One SCoA episode on ``MocaSim/VDN-v0``: the step of :mod:`agents.scoa.policy` with its candidates, its gate, the
+oracle's or its own answers, and, when learning, every term the losses need.
+
+:class:`EpisodeMode` says how the episode runs: the :class:`~agents.scoa.baselines.Gate`; ``answers``
+``oracle`` (the oracle answers the chosen question) or ``self`` (the self-answer stands in, as the paper
+evaluates SCoA); ``oracle`` False removes the oracle altogether (then ``answers='oracle'``, the teacher and
+learning, which all need it, are errors); ``actions`` ``teacher`` (walk the shortest-path teacher,
+:func:`agents.nav.env.teacher_action`), ``sample`` (from ``p^a``) or ``greedy`` (its argmax); ``learn`` keeps
+the graph and the loss terms.
+
+:func:`run_episode` returns the walk's metrics (the environment's, with SCoA's questions:
+:func:`~agents.scoa.env.walk_metrics`, plus ``decisions`` and ``asking_rate``), a :class:`StepTrace` per step
+(what ``moca-sim viz --nav-trace`` draws) and, when learning, the per-step terms.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+import gymnasium
+import numpy as np
+import torch
+
+from agents.nav.env import teacher_action
+from agents.scoa.baselines import Gate
+from agents.scoa.candidates import candidates, encode_texts, view_questions
+from agents.scoa.env import (
+    OracleLink,
+    actions_to_goal,
+    confirmed_directions,
+    goal_distances,
+    optimal_view,
+    target_class,
+    walk_metrics,
+)
+from agents.scoa.policy import ScoaPolicy
+from agents.scoa.wata import best_question
+from agents.scoa.weta import ASK, pseudo_label
+from moca_sim.errors import InvalidValueError, check_choice
+
+ANSWERS = ("oracle", "self")
+ACTIONS = ("teacher", "sample", "greedy")
+
+
+@dataclass(frozen=True)
+class EpisodeMode:
+    """How an episode runs (see the module doc)."""
+
+    gate: Gate = field(default_factory=Gate)
+    answers: str = "self"
+    oracle: bool = False
+    actions: str = "greedy"
+    learn: bool = False
+
+    def __post_init__(self) -> None:
+        check_choice("answers", self.answers, ANSWERS)
+        check_choice("actions", self.actions, ACTIONS)
+        if not self.oracle:
+            needs = [what for what, on in (("answers='oracle'", self.answers == "oracle"),
+                                           ("actions='teacher'", self.actions == "teacher"),
+                                           ("learning", self.learn)) if on]
+            if needs:
+                raise InvalidValueError(f"an oracle-free run (oracle=False) cannot use {', '.join(needs)}: "
+                                        "they need the oracle; use answers='self' and actions 'greedy' or 'sample', "
+                                        "or oracle=True")
+
+
+@dataclass(frozen=True)
+class Rewards:
+    """The joint reward's coefficients: ± ``progress`` per action, ``question`` (<= 0) per question."""
+
+    progress: float = 2.0
+    question: float = -1.0
+
+
+@dataclass(frozen=True)
+class StepTrace:
+    """One step as the agent lived it: the action, the WeTA gate's ask probability, whether it asked, the question
+    (text), the answer (the oracle's text, or the self-answer ``Yes.``/``No.`` with its probability of yes) and
+    how many candidates it chose from."""
+
+    action: int
+    gate_probability: float
+    asked: bool
+    question: str | None
+    answer: str | None
+    self_answer: bool
+    yes_probability: float | None
+    candidates: int
+
+
+@dataclass
+class EpisodeResult:
+    """An episode's metrics, its steps and (learning) its per-step loss terms."""
+
+    metrics: dict
+    trace: list[StepTrace]
+    steps: list[dict] = field(default_factory=list)
+    terminated: bool = False
+    last_value: torch.Tensor | None = None
+
+    def trace_dicts(self) -> list[dict]:
+        return [asdict(s) for s in self.trace]
+
+
+def run_episode(env: gymnasium.Env, policy: ScoaPolicy, detector, seed: int, index: int, mode: EpisodeMode,
+                noise: torch.Generator | None = None, epsilon: float = 0.5, rewards: Rewards = Rewards(),
+                min_pixels: int = 4) -> EpisodeResult:
+    """Run episode ``index`` of ``seed`` (see the module doc); ``noise`` draws the Gumbel noise and the sampled
+    actions (None: no noise, and sampling is refused)."""
+    from moca_sim.envs.vdn import MOVES
+
+    if mode.actions == "sample" and noise is None:
+        raise InvalidValueError("sampled actions need a generator (noise=)")
+    base = env.unwrapped
+    vocab = base.vocab
+    n_slots = policy.config.candidates
+    obs, info = env.reset(seed=seed, options={"episode_index": int(index)})
+    link = OracleLink(env, mode.oracle)
+    distances = goal_distances(env) if mode.learn else None
+    target = target_class(env)
+    rng = mode.gate.episode_rng(index)
+    grad = torch.enable_grad() if mode.learn else torch.no_grad()
+    trace: list[StepTrace] = []
+    steps: list[dict] = []
+    asked_at: list[int] = []
+    with grad:
+        t = policy.target(torch.as_tensor(obs["instruction"])[None])
+        state = policy.initial_state(t)
+        prev = torch.tensor([policy.start])
+        done = terminated = False
+        while not done:
+            rgb = obs["rgb"]
+            teacher = teacher_action(env) if (mode.learn or mode.actions == "teacher") else None
+            x = policy.patches(torch.as_tensor(rgb)[None])
+            cands = candidates(target, view_questions(detector, rgb, min_pixels), n_slots)
+            gate_logits = policy.weta(state[0])
+            with torch.no_grad():
+                plain_probs = policy.advance(state, x, prev)[0].softmax(-1)
+            step: dict = {"gate_logits": gate_logits, "label": pseudo_label(plain_probs, epsilon)}
+            h = state[0]
+            ask_value, question, answer, self_answered, yes_p = 0.0, None, None, False, None
+            if cands:
+                ids, valid = encode_texts([c.question.text for c in cands], vocab, n_slots)
+                valid_t = torch.as_tensor(valid)[None]
+                d = policy.questions(torch.as_tensor(ids)[None])
+                alpha_q = policy.wata.question_scores(d, valid_t, t, x)
+                i = int(best_question(alpha_q)[0])
+                ask = mode.gate.decide(gate_logits, plain_probs, policy.config.tau, noise if mode.learn else None, rng)
+                ask_value = float(ask[0].detach())
+                if ask_value > 0.5 and mode.answers == "oracle":
+                    answer = link.answer(cands, i)
+                    s = policy.text(torch.as_tensor(encode_texts([answer], vocab, 1)[0]))
+                else:
+                    s = policy.self_answer(alpha_q[:, i], len(cands))
+                    if ask_value > 0.5:
+                        odds = float(alpha_q[0, i].detach()) * len(cands)
+                        yes_p, self_answered = odds / (odds + 1), True
+                        answer = "Yes." if yes_p >= 0.5 else "No."
+                h = policy.ask_with(h, ask, d[:, i], s)
+                if ask_value > 0.5:
+                    question = cands[i].question.text
+                step |= {"alpha_q": alpha_q, "valid": valid_t, "ask": ask}
+                if mode.learn:
+                    x_opt = policy.patches(torch.as_tensor(optimal_view(env, MOVES[teacher]))[None])
+                    step["alpha_a"] = policy.wata.answer_scores(d, valid_t, x_opt)
+                    good = confirmed_directions(env, distances)
+                    confirmed = np.zeros(n_slots, bool)
+                    confirmed[:len(cands)] = [c.direction in good for c in cands]
+                    step["confirmed"] = torch.as_tensor(confirmed)[None]
+            logits, value, state = policy.advance((h, state[1]), x, prev)
+            if mode.actions == "teacher":
+                action = teacher
+            elif mode.actions == "sample":
+                action = int(torch.multinomial(logits.softmax(-1)[0].detach(), 1, generator=noise))
+            else:
+                action = int(logits.argmax(-1))
+            asked = ask_value > 0.5
+            if asked:
+                asked_at.append(len(base.cells) - 1)
+            before = actions_to_goal(env) if mode.learn else None
+            obs, _, terminated, truncated, info = env.step(action)
+            done = terminated or truncated
+            if mode.learn:
+                if MOVES[action] == "Stop":
+                    progress = rewards.progress if info["success"] else -rewards.progress
+                else:
+                    progress = rewards.progress if actions_to_goal(env) < before else -rewards.progress
+                step |= {"logits": logits, "value": value[0], "action": action, "teacher": teacher,
+                         "reward": progress + (rewards.question if asked else 0.0)}
+                steps.append(step)
+            trace.append(StepTrace(action, float(gate_logits.detach().softmax(-1)[0, ASK]), asked, question,
+                                   answer if asked else None, self_answered, yes_p, len(cands)))
+            prev = torch.tensor([action])
+        last_value = policy.advance(state, policy.patches(torch.as_tensor(obs["rgb"])[None]), prev)[1][0].detach() \
+            if mode.learn and not terminated else None
+    metrics = walk_metrics(env, asked_at)
+    decisions = len(trace)
+    metrics |= {"decisions": decisions, "asking_rate": len(asked_at) / decisions}
+    return EpisodeResult(metrics, trace, steps, terminated, last_value)

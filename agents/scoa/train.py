@@ -1,0 +1,219 @@
+"""SCoA's training, IL + A2C (eqs. 9–12), resumably: ``moca-sim train scoa``.
+
+Update ``u`` runs ``batch_episodes`` episodes (episode ``u × batch_episodes + b`` of ``seed``, from the
+environment's own sampler on the ``env`` split's scenes) with the oracle present and the graph kept
+(:func:`agents.scoa.episode.run_episode`). The first ``il_updates`` walk the shortest-path teacher and minimise
+``L_IL`` (eq. 10) alone; later ones sample actions from the policy (the Gumbel noise and the samples drawn from
+``agents.runs.seeded_generator(seed, 0, u)``) and minimise ``L_IL + rl_weight · L_RL`` (eq. 12) on the same
+steps. ``L_IL = L_WeTA + L_WaTA + L_Nav`` per step: the gate's cross-entropy against the entropy pseudo-label
+(eq. 3), the KL of the question scores from the answer scores (eq. 6) plus the answer scores' oracle target
+(:func:`agents.scoa.wata.confirm_loss`), and the action cross-entropy against the teacher (eq. 9), each
+averaged over the steps. ``L_RL`` is :func:`a2c_loss`.
+
+A run folder as :mod:`agents.nav.il`'s: ``log.csv`` and ``tensorboard/`` (one row per update: ``update``,
+``episodes``, the losses, the mean joint return, the asking rate, and every ``valid_every`` updates the greedy
+policy's oracle-free ``valid_goal_progress``, ``valid_success``, ``valid_questions`` on ``valid_episodes``
+episodes of ``valid_split``), ``checkpoint.pt`` (kind ``scoa``, with the detector embedded; every
+``save_every`` updates and at the end, atomically) and ``metrics.json``. A run started again continues from
+its checkpoint exactly.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import asdict, replace
+from pathlib import Path
+
+import torch
+import torch.nn.functional as F
+
+from agents import runs
+from agents.nav.config import check_resumable, named
+from agents.scoa.candidates import build_detector, detector_from_state, detector_state
+from agents.scoa.config import CONFIGS, FREE, ScoaConfig
+from agents.scoa.episode import EpisodeMode, EpisodeResult, Rewards, run_episode
+from agents.scoa.policy import ScoaPolicy, ScoaPolicyConfig
+from agents.scoa.wata import confirm_loss, wata_kl
+from agents.scoa.weta import ASK, NO_ASK, weta_loss
+from moca_sim.errors import InvalidValueError
+
+KIND = "scoa"
+LOG_COLUMNS = ("step", "episodes", "loss", "nav_loss", "weta_loss", "wata_loss", "confirm_loss", "actor_loss",
+               "critic_loss", "return", "asking_rate", "seconds", "valid_goal_progress", "valid_success",
+               "valid_questions")
+#: Random streams of :func:`agents.runs.seeded_generator`: an update's Gumbel noise and sampled actions.
+_NOISE = 0
+
+
+def returns(rewards: list[float], gamma: float, bootstrap: float) -> torch.Tensor:
+    """``R_t = Σ_{i≥t} γ^{i−t} r_i + γ^{T−t+1} V(h_{T+1})``, ``bootstrap`` the last value (0 after ``Stop``)."""
+    out, running = [], float(bootstrap)
+    for r in reversed(rewards):
+        running = r + gamma * running
+        out.append(running)
+    return torch.tensor(out[::-1], dtype=torch.float32)
+
+
+def a2c_loss(log_probs: torch.Tensor, values: torch.Tensor, targets: torch.Tensor, critic_weight: float
+             ) -> tuple[torch.Tensor, torch.Tensor]:
+    """Eq. 11: the actor ``−mean_t log π(a_t)(R_t − V(h_t))`` (the advantage carries no gradient) and
+    ``critic_weight × mean_t (R_t − V(h_t))²``.
+
+    Written here rather than run through stable-baselines3's A2C (as :mod:`agents.nav.rl` does): SB3 optimises
+    its own rollout buffer's actor-critic loss alone, while SCoA's update is one loss over the same steps that
+    adds the imitation terms (teacher labels, the entropy pseudo-labels, the oracle's answer scores from the
+    next optimal view), backpropagates through a recurrent state and through the Gumbel-softmax gate inside
+    each step, and acts on a joint (ask, move) decision: none of it fits SB3's feed-forward policy and fixed
+    loss."""
+    advantage = (targets - values).detach()
+    return -(log_probs * advantage).mean(), critic_weight * ((targets - values) ** 2).mean()
+
+
+def episode_losses(result: EpisodeResult, config: ScoaConfig, rl: bool, learned_gate: bool) -> dict:
+    """The loss terms of one learning episode (see the module doc); ``rl`` adds eq. 11's."""
+    steps = result.steps
+    logits = torch.cat([s["logits"] for s in steps])
+    teacher = torch.tensor([s["teacher"] for s in steps])
+    out = {"nav_loss": F.cross_entropy(logits, teacher)}
+    zero = logits.sum() * 0.0
+    gates, labels = torch.cat([s["gate_logits"] for s in steps]), torch.cat([s["label"] for s in steps])
+    out["weta_loss"] = weta_loss(gates, labels) if config.weta_loss else zero
+    asked = [s for s in steps if "alpha_q" in s]
+    kl, confirm = zero, zero
+    if asked and config.wata_loss:
+        aq, aa, valid = (torch.cat([s[k] for s in asked]) for k in ("alpha_q", "alpha_a", "valid"))
+        kl = wata_kl(aq, aa, valid)
+        c = confirm_loss(aa, torch.cat([s["confirmed"] for s in asked]), valid)
+        confirm = zero if c is None else c
+    out["wata_loss"], out["confirm_loss"] = kl, confirm
+    rewards = [s["reward"] for s in steps]
+    out["return"] = float(sum(rewards))
+    if rl:
+        log_probs = logits.log_softmax(-1)[torch.arange(len(steps)), torch.tensor([s["action"] for s in steps])]
+        if learned_gate:  # the joint (ask, move) decision: the gate's choice where it had one to make
+            chosen = [ASK if "ask" in s and float(s["ask"][0].detach()) > 0.5 else NO_ASK for s in steps]
+            log_probs = log_probs + torch.stack([s["gate_logits"].log_softmax(-1)[0, k] if "ask" in s else zero
+                                                 for s, k in zip(steps, chosen)])
+        bootstrap = 0.0 if result.last_value is None else float(result.last_value)
+        targets = returns(rewards, config.gamma, bootstrap)
+        out["actor_loss"], out["critic_loss"] = a2c_loss(log_probs, torch.stack([s["value"] for s in steps]), targets,
+                                                         config.critic_weight)
+    else:
+        out["actor_loss"] = out["critic_loss"] = zero
+    return out
+
+
+def validate(policy: ScoaPolicy, detector, config: ScoaConfig) -> dict:
+    """The greedy policy's oracle-free summary (self-answers) on ``valid_episodes`` episodes of ``valid_split``."""
+    from agents.scoa.agent import evaluate_policy
+
+    return evaluate_policy(policy, detector, config.env.with_split(config.valid_split), config.valid_episodes,
+                           config.seed, EpisodeMode(gate=config.gate), config.detector.min_pixels)[1]
+
+
+def train_scoa(out_dir: str | Path, config: ScoaConfig | str = "cpu", resume: bool = True,
+               progress: bool = True) -> dict:
+    """Train SCoA into ``out_dir`` (see the module doc); its final metrics. ``config``: a :class:`ScoaConfig` or a
+    name of :data:`~agents.scoa.config.CONFIGS`."""
+    from tqdm import tqdm
+
+    config = named(CONFIGS, config, "scoa")
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    ckpt_path = out / runs.CHECKPOINT
+    resuming = resume and ckpt_path.exists()
+    previous = runs.read_checkpoint(ckpt_path, KIND) if resuming else None
+    if previous:
+        check_resumable(previous["config"], config, FREE, ckpt_path)
+    detector = detector_from_state(previous["detector"]) if previous else build_detector(config.detector)
+    torch.manual_seed(config.seed)
+    env = config.env.make()
+    policy_config = config.sizes.for_env(env)
+    policy = ScoaPolicy(policy_config)
+    optimizer = torch.optim.Adam(policy.parameters(), lr=config.lr)
+    state = {"step": 0, "episodes": 0, "seconds": 0.0, "last": {}}
+    if previous:
+        if ScoaPolicyConfig(**previous["policy"]) != policy_config:
+            raise InvalidValueError(f"{ckpt_path} holds a policy for another environment or size; use another --out")
+        policy.load_state_dict(previous["model"])
+        optimizer.load_state_dict(previous["optimizer"])
+        state = dict(previous["state"])
+    total = config.updates if config.max_updates is None else min(config.updates, config.max_updates)
+    last_valid: dict = dict(previous.get("valid", {})) if previous else {}
+    rewards = Rewards(config.progress_reward, config.question_penalty)
+
+    def save() -> None:
+        runs.save_atomic({"kind": KIND, "model": policy.state_dict(), "optimizer": optimizer.state_dict(),
+                          "config": asdict(config), "policy": policy_config.to_dict(), "state": state,
+                          "valid": last_valid, "detector": detector_state(detector)}, ckpt_path)
+
+    policy.train()
+    try:
+        with (runs.TrainingLog(out, LOG_COLUMNS, state["step"] if resuming else None) as log,
+              tqdm(total=total, initial=min(state["step"], total), disable=not progress, desc="scoa",
+                   unit="update") as bar):
+            while state["step"] < total:
+                t0 = time.perf_counter()
+                u = state["step"]
+                rl = u >= config.il_updates and config.rl_weight > 0
+                mode = EpisodeMode(gate=config.gate, answers="oracle", oracle=True,
+                                   actions="sample" if rl else "teacher", learn=True)
+                noise = runs.seeded_generator(config.seed, _NOISE, u)
+                totals: dict[str, float] = {}
+                loss = torch.zeros(())
+                asked = decisions = 0
+                for b in range(config.batch_episodes):
+                    result = run_episode(env, policy, detector, config.seed, u * config.batch_episodes + b, mode,
+                                         noise, config.epsilon, rewards, config.detector.min_pixels)
+                    terms = episode_losses(result, config, rl, config.train_gate == "learned")
+                    episode_loss = (terms["nav_loss"] + terms["weta_loss"] + terms["wata_loss"]
+                                    + terms["confirm_loss"] + config.rl_weight * (terms["actor_loss"]
+                                                                                  + terms["critic_loss"]))
+                    loss = loss + episode_loss / config.batch_episodes
+                    for k, v in terms.items():
+                        totals[k] = totals.get(k, 0.0) + float(torch.as_tensor(v).detach()) / config.batch_episodes
+                    asked += sum(s.asked for s in result.trace)
+                    decisions += len(result.trace)
+                optimizer.zero_grad(set_to_none=True)
+                loss.backward()
+                torch.nn.utils.clip_grad_norm_(policy.parameters(), config.grad_clip)
+                optimizer.step()
+                state["step"] += 1
+                state["episodes"] += config.batch_episodes
+                state["seconds"] += time.perf_counter() - t0
+                state["last"] = totals | {"loss": loss.item(), "asking_rate": asked / decisions}
+                row = {"step": state["step"], "episodes": state["episodes"], "seconds": f"{state['seconds']:.2f}"}
+                row |= {k: f"{v:.5f}" for k, v in state["last"].items()}
+                if config.valid_split and (state["step"] % config.valid_every == 0 or state["step"] == total):
+                    summary = validate(policy, detector, config)
+                    policy.train()
+                    last_valid = {"goal_progress": summary["goal_progress"], "success": summary["success"],
+                                  "questions": summary["questions_per_episode"]}
+                    row |= {f"valid_{k}": f"{v:.4f}" for k, v in last_valid.items()}
+                log.write(row)
+                bar.update(1)
+                bar.set_postfix(loss=f"{state['last']['loss']:.3f}", ask=f"{asked / decisions:.2f}")
+                if state["step"] % config.save_every == 0:
+                    save()
+            save()
+    finally:
+        env.close()
+    metrics = {"kind": KIND, "updates": state["step"], "episodes": state["episodes"],
+               "train_seconds": round(state["seconds"], 1), "parameters": sum(p.numel() for p in policy.parameters()),
+               "weta_loss": config.weta_loss, "wata_loss": config.wata_loss, "train_gate": config.train_gate,
+               **{f"train_{k}": v for k, v in state["last"].items()},
+               **{f"valid_{k}": v for k, v in last_valid.items()}}
+    (out / runs.METRICS).write_text(json.dumps(metrics, indent=2) + "\n")
+    return metrics
+
+
+def with_overrides(config: ScoaConfig, **changes) -> ScoaConfig:
+    """``config`` with the given fields changed (None: unchanged); ``split`` goes to its environment, ``detector``
+    (a checkpoint path) to its detector."""
+    changes = {k: v for k, v in changes.items() if v is not None}
+    if "split" in changes:
+        config = replace(config, env=config.env.with_split(changes.pop("split")))
+    if "detector" in changes:
+        config = replace(config, detector=replace(config.detector, checkpoint=changes.pop("detector")))
+    return replace(config, **changes)

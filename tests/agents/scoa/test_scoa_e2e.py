@@ -1,0 +1,135 @@
+"""SCoA end to end on the tiny setup (one kitchen, 40×40 frames, an untrained seeded detector): training by IL then
+IL + A2C, resuming exactly, evaluating with every gate, oracle-free self-Q&A, the trace ``moca-sim viz`` draws,
+the trainer's registration and the results tool's dry run and docs section."""
+
+import importlib.util
+import json
+import subprocess
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+import torch
+
+from agents.scoa.agent import evaluate_episode, evaluate_policy, load_scoa, trained_env, write_trace
+from agents.scoa.baselines import GATES, Gate
+from agents.scoa.config import TINY
+from agents.scoa.episode import EpisodeMode
+from agents.scoa.train import train_scoa
+from moca_sim import plugins
+from moca_sim.errors import InvalidValueError
+
+ROOT = Path(__file__).parents[3]
+TINY_RUN = replace(TINY, valid_split=None)
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory):
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    out = tmp_path_factory.mktemp("scoa")
+    metrics = train_scoa(out / "straight", TINY_RUN, progress=False)
+    yield out, metrics
+    torch.set_num_threads(threads)
+
+
+def test_tiny_training_runs_imitation_then_a2c_and_writes_its_run(trained):
+    out, metrics = trained
+    run = out / "straight"
+    assert metrics["updates"] == 4 and metrics["episodes"] == 4
+    rows = (run / "log.csv").read_text().splitlines()
+    assert len(rows) == 5
+    header = rows[0].split(",")
+    actor = [float(r.split(",")[header.index("actor_loss")]) for r in rows[1:]]
+    assert actor[:2] == [0.0, 0.0] and any(a != 0.0 for a in actor[2:])  # IL updates, then IL + A2C
+    assert all(float(r.split(",")[header.index("nav_loss")]) > 0 for r in rows[1:])
+    policy, detector, ckpt = load_scoa(run / "checkpoint.pt")
+    assert ckpt["kind"] == "scoa" and ckpt["state"]["step"] == 4
+    assert json.loads((run / "metrics.json").read_text())["train_gate"] == "learned"
+
+
+def test_a_stopped_run_resumes_to_the_same_weights(trained):
+    out, _ = trained
+    train_scoa(out / "resumed", replace(TINY_RUN, max_updates=3), progress=False)
+    train_scoa(out / "resumed", TINY_RUN, progress=False)
+    a, _, _ = load_scoa(out / "straight" / "checkpoint.pt")
+    b, _, _ = load_scoa(out / "resumed" / "checkpoint.pt")
+    for (name, x), (_, y) in zip(a.state_dict().items(), b.state_dict().items()):
+        assert torch.equal(x, y), name
+    with pytest.raises(InvalidValueError, match="was trained with lr=0.003, not 0.1"):
+        train_scoa(out / "resumed", replace(TINY_RUN, lr=0.1), progress=False)
+
+
+def test_every_gate_evaluates_oracle_free_and_the_trace_draws(trained, tmp_path):
+    out, _ = trained
+    policy, detector, ckpt = load_scoa(out / "straight" / "checkpoint.pt")
+    env = trained_env(ckpt).make()
+    try:
+        asked = {}
+        for gate in GATES:
+            result = evaluate_episode(env, policy, detector, 0, 0, EpisodeMode(gate=Gate(gate, rate=0.5)))
+            m = result.metrics
+            asked[gate] = (m["questions"], m["decisions"])
+            assert m["questions"] == sum(s.asked for s in result.trace)
+            assert m["asking_rate"] == m["questions"] / m["decisions"]
+            assert all(s.self_answer and s.answer in ("Yes.", "No.") for s in result.trace if s.asked)
+            assert 0 <= m["answers_closer"] <= m["questions"]
+        assert asked["never"][0] == 0
+        assert asked["always"][0] == asked["always"][1]  # the target's questions are always there to ask
+        with_oracle = evaluate_episode(env, policy, detector, 0, 0,
+                                       EpisodeMode(gate=Gate("always"), answers="oracle", oracle=True))
+        assert all(not s.self_answer and s.answer for s in with_oracle.trace)
+        trace = write_trace(env, with_oracle, tmp_path / "trace.json")
+    finally:
+        env.close()
+    steps = json.loads(trace.read_text())["steps"]
+    assert steps[0]["question"] and steps[0]["answer"] and 0 < steps[0]["gate_probability"] < 1
+    video = subprocess.run([sys.executable, "-m", "moca_sim.cli", "viz", "--nav-trace", str(trace), "--out",
+                            str(tmp_path / "trace.mp4")], capture_output=True, text=True)
+    assert video.returncode == 0, video.stderr
+    assert Path(video.stdout.split("wrote ")[1].strip()).stat().st_size > 0
+
+
+def test_the_summary_counts_the_questions(trained):
+    out, _ = trained
+    policy, detector, ckpt = load_scoa(out / "straight" / "checkpoint.pt")
+    scores, summary = evaluate_policy(policy, detector, trained_env(ckpt), 2, 0, EpisodeMode(gate=Gate("always")))
+    assert summary["episodes"] == 2
+    assert summary["questions_per_episode"] == sum(s["questions"] for s in scores) / 2
+    assert summary["asking_rate"] == 1.0
+
+
+def test_the_trainer_is_registered():
+    assert "scoa" in plugins.commands(plugins.TRAINERS)
+
+
+def _results_tool():
+    spec = importlib.util.spec_from_file_location("results_scoa", ROOT / "tools" / "results_scoa.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # its dataclasses look their module up
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_results_tool_dry_run_lists_every_training_command(capsys, tmp_path):
+    tool = _results_tool()
+    tool.main(["--dry-run", "--out", str(tmp_path), "--detector", "m.pt"])
+    lines = capsys.readouterr().out.splitlines()
+    assert len(lines) == 5 and all(" train " in line for line in lines)
+    assert sum("--detector m.pt" in line for line in lines) == 3
+    assert {row.run for row in tool.ROWS} == {line.split("--out ")[1].split()[0].split("/")[-1] for line in lines}
+
+
+def test_the_results_tool_writes_and_replaces_its_docs_section(tmp_path):
+    tool = _results_tool()
+    summary = {k: 0.5 for k, _, _ in tool.COLUMNS} | {"closer_share": None}
+    results = {row.label: {s: summary for s in tool.SPLITS} for row in tool.ROWS}
+    text = tool.table(results, tmp_path, "cpu", None)
+    assert len(text.splitlines()) == 2 + len(tool.ROWS) and "random gate" in text
+    docs = tmp_path / "results.md"
+    docs.write_text("# Results\n\nother section\n")
+    tool.write_docs(docs, "first")
+    tool.write_docs(docs, "second")
+    page = docs.read_text()
+    assert page.count(tool.BEGIN) == 1 and "second" in page and "first" not in page and "other section" in page

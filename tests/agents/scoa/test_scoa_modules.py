@@ -1,0 +1,225 @@
+"""SCoA's equations one module at a time (no simulator): WeTA (eqs. 1–3), WaTA (eqs. 4–6), the state update and
+action head (eqs. 7–8), the candidates, the gates, A2C's returns and loss (eq. 11), and bad input."""
+
+import math
+
+import numpy as np
+import pytest
+import torch
+import torch.nn.functional as F
+
+from agents.scoa.baselines import Gate
+from agents.scoa.candidates import Candidate, candidates, encode_texts, side_of
+from agents.scoa.config import ScoaConfig
+from agents.scoa.episode import EpisodeMode
+from agents.scoa.policy import ScoaPolicy, ScoaPolicyConfig
+from agents.scoa.train import a2c_loss, returns
+from agents.scoa.wata import WaTA, best_question, confirm_loss, masked_softmax, wata_kl
+from agents.scoa.weta import ASK, NO_ASK, WeTA, gumbel_softmax, normalised_entropy, pseudo_label, weta_loss
+from moca_sim.dialog.questions import Question
+from moca_sim.envs.vdn import navigation_vocab
+from moca_sim.errors import InvalidValueError, UnknownNameError
+
+CONFIG = ScoaPolicyConfig(vocab_size=50, word_dim=8, hidden=16, frame_dim=12, question_dim=10, channels=(4, 4, 4),
+                          action_dim=4, candidates=5, yes_ids=(7, 3), no_ids=(8, 3))
+
+
+# --- WeTA --------------------------------------------------------------------------------------
+def test_gumbel_softmax_is_one_hot_forward_with_the_soft_samples_gradient():
+    logits = torch.tensor([[0.3, -0.2], [1.0, 2.0]], requires_grad=True)
+    hard = gumbel_softmax(logits, 0.5, torch.Generator().manual_seed(3))
+    assert hard.shape == (2, 2) and set(hard.detach().flatten().tolist()) <= {0.0, 1.0}
+    assert torch.equal(hard.detach().sum(-1), torch.ones(2))
+    weights = torch.tensor([[1.0, -2.0], [0.5, 3.0]])
+    (hard * weights).sum().backward()
+    straight = logits.grad.clone()
+    logits.grad = None
+    soft = gumbel_softmax(logits, 0.5, torch.Generator().manual_seed(3), hard=False)
+    (soft * weights).sum().backward()
+    assert torch.allclose(straight, logits.grad) and straight.abs().sum() > 0
+    # the same generator seed, the same sample; no generator: the argmax
+    again = gumbel_softmax(logits, 0.5, torch.Generator().manual_seed(3))
+    assert torch.equal(again.detach(), hard.detach())
+    assert gumbel_softmax(logits, 1.0, None).detach().argmax(-1).tolist() == [0, 1]
+    with pytest.raises(InvalidValueError, match="temperature must be > 0"):
+        gumbel_softmax(logits, 0.0, None)
+
+
+def test_the_entropy_pseudo_label_asks_when_the_action_distribution_is_near_uniform():
+    uniform = torch.full((1, 6), 1 / 6)
+    sure = torch.tensor([[0.95, 0.01, 0.01, 0.01, 0.01, 0.01]])
+    assert float(normalised_entropy(uniform)) == pytest.approx(1.0)
+    assert float(normalised_entropy(torch.tensor([[1.0, 0, 0, 0, 0, 0]]))) == pytest.approx(0.0, abs=1e-6)
+    labels = pseudo_label(torch.cat([uniform, sure]), 0.5)
+    assert labels.tolist() == [ASK, NO_ASK]
+    h = float(normalised_entropy(sure))
+    assert pseudo_label(sure, h - 1e-3).tolist() == [ASK] and pseudo_label(sure, h + 1e-3).tolist() == [NO_ASK]
+    with pytest.raises(InvalidValueError, match=r"epsilon must be in \[0, 1\], got 1.5"):
+        pseudo_label(sure, 1.5)
+
+
+def test_the_weta_loss_is_the_gates_cross_entropy_against_the_labels():
+    gate = WeTA(16)
+    logits = gate(torch.randn(3, 16)).detach()
+    assert logits.shape == (3, 2)
+    labels = torch.tensor([0, 1, 1])
+    assert float(weta_loss(logits, labels)) == pytest.approx(float(F.cross_entropy(logits, labels)))
+
+
+# --- WaTA --------------------------------------------------------------------------------------
+def test_question_and_answer_scores_are_distributions_over_the_valid_candidates():
+    torch.manual_seed(0)
+    wata = WaTA(8, 12, 10)
+    d, target, x = torch.randn(2, 5, 10), torch.randn(2, 8), torch.randn(2, 6, 12)
+    valid = torch.tensor([[True, True, True, False, False], [True] * 5])
+    aq = wata.question_scores(d, valid, target, x)
+    aa = wata.answer_scores(d, valid, torch.randn(2, 6, 12))
+    for scores in (aq, aa):
+        assert scores.shape == (2, 5)
+        assert torch.allclose(scores.sum(-1), torch.ones(2))
+        assert torch.all(scores[0, 3:] == 0)
+    # eq. 4 by hand: softmax(softmax(language) + softmax(vision)) over the valid slots
+    language = (d[1] @ wata.w_l(target[1])).softmax(-1)
+    vision = (d[1] @ wata.w_v(x[1]).sum(0)).softmax(-1)
+    assert torch.allclose(aq[1], (language + vision).softmax(-1), atol=1e-6)
+    assert best_question(aq).shape == (2,) and int(best_question(aq)[0]) < 3
+    with pytest.raises(InvalidValueError, match="at least one valid"):
+        masked_softmax(torch.zeros(1, 3), torch.zeros(1, 3, dtype=torch.bool))
+
+
+def test_the_wata_kl_is_kl_of_question_from_answer_scores_and_distils_into_the_question_score_only():
+    valid = torch.tensor([[True, True, True, False]])
+    aq = torch.tensor([[0.5, 0.3, 0.2, 0.0]], requires_grad=True)
+    aa = torch.tensor([[0.2, 0.2, 0.6, 0.0]], requires_grad=True)
+    kl = wata_kl(aq, aa, valid)
+    expected = sum(p * math.log(p / q) for p, q in ((0.5, 0.2), (0.3, 0.2), (0.2, 0.6)))
+    assert kl.item() == pytest.approx(expected, rel=1e-5)
+    kl.backward()
+    assert aa.grad is None or torch.all(aa.grad == 0)
+    assert aq.grad.abs().sum() > 0
+    assert float(wata_kl(aa.detach(), aa.detach(), valid)) == pytest.approx(0.0, abs=1e-6)
+
+
+def test_the_answer_score_target_is_the_oracles_confirmed_candidates():
+    aa = torch.tensor([[0.5, 0.25, 0.25], [0.2, 0.3, 0.5]])
+    valid = torch.ones(2, 3, dtype=torch.bool)
+    confirmed = torch.tensor([[True, False, True], [False, False, False]])
+    assert float(confirm_loss(aa, confirmed, valid)) == pytest.approx(-(math.log(0.5) + math.log(0.25)) / 2)
+    assert confirm_loss(aa, torch.zeros(2, 3, dtype=torch.bool), valid) is None
+
+
+# --- the state update and the action head ----------------------------------------------------------
+def test_the_policy_step_shapes_and_the_question_update():
+    torch.manual_seed(0)
+    policy = ScoaPolicy(CONFIG)
+    instruction = torch.tensor([[5, 6, 0, 0]])
+    t = policy.target(instruction)
+    assert torch.allclose(t, policy.embed(torch.tensor([5, 6])).mean(0, keepdim=True))
+    h, c = policy.initial_state(t)
+    assert h.shape == (1, 16) and torch.all(c == 0)
+    x = policy.patches(torch.randint(0, 255, (1, 40, 40, 3), dtype=torch.uint8))
+    assert x.shape == (1, 6, 12)
+    d = policy.questions(torch.randint(1, 50, (1, 5, 7)))
+    assert d.shape == (1, 5, 10)
+    s = policy.self_answer(torch.tensor([0.2]), 5)  # the uniform score over 5: p = 1/2
+    ends = policy.text(policy.answer_ends)
+    assert torch.allclose(s, (ends[0] + ends[1]) / 2, atol=1e-6)
+    # eq. 7: no question leaves the state; a question moves it by [d; s] W^d
+    assert torch.equal(policy.ask_with(h, torch.zeros(1), d[:, 0], s), h)
+    moved = policy.ask_with(h, torch.ones(1), d[:, 0], s)
+    assert torch.allclose(moved - h, policy.w_d(torch.cat([d[:, 0], s], -1)))
+    logits, value, (h2, c2) = policy.advance((moved, c), x, torch.tensor([policy.start]))
+    assert logits.shape == (1, 6) and value.shape == (1,) and h2.shape == (1, 16)
+    # the gate's straight-through sample carries the navigation loss's gradient back to WeTA
+    ask = gumbel_softmax(policy.weta(h), 1.0, torch.Generator().manual_seed(1))[:, ASK]
+    logits, _, _ = policy.advance((policy.ask_with(h, ask, d[:, 0], s), c), x, torch.tensor([policy.start]))
+    F.cross_entropy(logits, torch.tensor([2])).backward()
+    assert policy.weta.mlp[0].weight.grad.abs().sum() > 0
+
+
+def test_a_policy_without_its_self_answer_words_is_refused():
+    with pytest.raises(InvalidValueError, match="yes_ids, no_ids"):
+        ScoaPolicy(ScoaPolicyConfig(vocab_size=10))
+
+
+# --- candidates ----------------------------------------------------------------------------------------
+def test_candidates_put_the_targets_four_first_and_ask_each_class_and_side_once():
+    seen = [(Question("yes_no", "Mug", "left"), 0.9), (Question("yes_no", "Apple", "ahead"), 0.8),
+            (Question("yes_no", "Mug", "left"), 0.5)]
+    cands = candidates("Apple", seen, 6)
+    assert [c.source for c in cands] == ["target"] * 4 + ["view"]
+    assert [c.question.text for c in cands][4] == "Should I go left to the mug?"
+    assert len(candidates("Apple", seen, 3)) == 3 and candidates(None, seen, 6)[0].direction == "left"
+    with pytest.raises(InvalidValueError, match="limit must be >= 1"):
+        candidates(None, seen, 0)
+    mask = np.zeros((10, 30), bool)
+    mask[4, 25:28] = True
+    assert side_of(mask) == "right"
+    ids, valid = encode_texts(["Should I go left to the mug?"], navigation_vocab(), 3)
+    assert ids.shape == (3, 12) and valid.tolist() == [True, False, False]
+    assert (ids[0] != 0).sum() == 8  # should i go left to the mug ?
+
+
+# --- gates -------------------------------------------------------------------------------------------
+def test_the_baseline_gates():
+    logits, probs = torch.zeros(1, 2), torch.tensor([[0.40, 0.35, 0.25]])
+    rng = np.random.default_rng(0)
+    assert float(Gate("never").decide(logits, probs, 1.0, None, rng)[0]) == 0.0
+    assert float(Gate("always").decide(logits, probs, 1.0, None, rng)[0]) == 1.0
+    assert float(Gate("confusion", margin=0.1).decide(logits, probs, 1.0, None, rng)[0]) == 1.0
+    assert float(Gate("confusion", margin=0.01).decide(logits, probs, 1.0, None, rng)[0]) == 0.0
+    gate = Gate("random", rate=0.3, seed=4)
+    draws = [float(gate.decide(logits, probs, 1.0, None, gate.episode_rng(2))[0]) for _ in range(2)]
+    assert draws[0] == draws[1]
+    r = gate.episode_rng(0)
+    rate = np.mean([float(gate.decide(logits, probs, 1.0, None, r)[0]) for _ in range(2000)])
+    assert rate == pytest.approx(0.3, abs=0.04)
+    with pytest.raises(UnknownNameError, match="unknown gate 'sometimes'; valid choices: always, confusion"):
+        Gate("sometimes")
+    with pytest.raises(InvalidValueError, match=r"gate rate must be a number in \[0, 1\], got 2"):
+        Gate("random", rate=2)
+
+
+# --- A2C -------------------------------------------------------------------------------------------
+def test_returns_and_the_a2c_loss():
+    assert returns([1.0, -2.0, 2.0], 0.5, 4.0).tolist() == pytest.approx([1 - 1 + 0.5 + 0.5, -2 + 1 + 1, 2 + 2])
+    log_probs = torch.tensor([-1.0, -0.5], requires_grad=True)
+    values = torch.tensor([0.5, 1.0], requires_grad=True)
+    actor, critic = a2c_loss(log_probs, values, torch.tensor([1.5, 0.0]), 0.5)
+    assert actor.item() == pytest.approx(-((-1.0 * 1.0) + (-0.5 * -1.0)) / 2)
+    assert critic.item() == pytest.approx(0.5 * (1.0 + 1.0) / 2)
+    actor.backward()
+    assert values.grad is None  # the advantage is detached
+
+
+# --- bad input -----------------------------------------------------------------------------------------
+def test_an_oracle_free_run_given_an_oracle_only_setting_is_refused():
+    with pytest.raises(InvalidValueError, match=r"oracle-free run \(oracle=False\) cannot use answers='oracle'"):
+        EpisodeMode(answers="oracle", oracle=False)
+    with pytest.raises(InvalidValueError, match="cannot use learning"):
+        EpisodeMode(oracle=False, learn=True)
+    with pytest.raises(UnknownNameError, match="unknown answers 'guess'; valid choices: oracle, self"):
+        EpisodeMode(answers="guess")
+
+
+def test_a_question_index_out_of_range_is_named_with_the_range():
+    from agents.scoa.env import OracleLink
+
+    class _Env:
+        unwrapped = None
+
+    link = OracleLink(_Env(), available=True)
+    cands = [Candidate(Question("yes_no", "Mug", "left"), "view")] * 3
+    with pytest.raises(InvalidValueError, match=r"question index must be an integer in 0..2 .* got 3"):
+        link.answer(cands, 3)
+    with pytest.raises(InvalidValueError, match="got -1"):
+        link.answer(cands, -1)
+    with pytest.raises(InvalidValueError, match="oracle-free"):
+        OracleLink(_Env(), available=False).answer(cands, 0)
+
+
+def test_bad_training_settings_are_named():
+    with pytest.raises(InvalidValueError, match=r"question_penalty .* must be a number in \[-inf, 0.0\], got 1.0"):
+        ScoaConfig(question_penalty=1.0)
+    with pytest.raises(UnknownNameError, match="unknown training gate 'maybe'"):
+        ScoaConfig(train_gate="maybe")

@@ -1,0 +1,149 @@
+"""The speaker and counterfactual results table: the navigation policy trained by imitation (IL) and by IL+RL,
+as a baseline, with speaker augmentation, with counterfactual feature interpolation and with re-rendered
+counterfactual houses, on valid_seen and valid_unseen, with the seen–unseen gap; written into its own section
+of docs/results.md.
+
+Every row is one ``moca-sim train`` command (listed in the table); the speaker is trained first (its BLEU-4 and
+CIDEr-D on both splits are in the legend). Rows are evaluated greedily on the first ``--episodes`` episodes of
+seed ``--seed`` of each split by ``tools/results_nav.py``'s resumable evaluation (``eval/<row>/<split>.jsonl``).
+Everything resumes: a trainer continues from its checkpoint and is skipped once its ``metrics.json`` exists.
+All rows use R2R-like route instructions (``instruction_style="route"``), which the speaker writes.
+
+    python tools/results_cf.py                          # --config cpu, 100 episodes per split
+    python tools/results_cf.py --config tiny --episodes 2 --out out/results_cf_tiny --no-docs   # a smoke test
+    python tools/results_cf.py --dry-run                # the commands only
+"""
+
+from __future__ import annotations
+
+import moca_sim  # noqa: F401  (sets up rendering before anything imports MuJoCo)
+
+import argparse
+import json
+import os
+import shlex
+import subprocess
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from results_nav import COLUMNS, SPLITS, Row, evaluate_row  # noqa: E402
+
+SPEAKER = "speaker"
+#: The IL+RL rows' λ (the paper's, section 4.1).
+RL_WEIGHT = "5"
+_VARIANTS = (("baseline", ()), ("+ speaker augmentation", ("--augment", "{runs}/speaker/checkpoint.pt")),
+             ("+ counterfactual interpolation", ("--counterfactual", "interp")),
+             ("+ re-rendered counterfactuals", ("--counterfactual", "rerender")))
+ROWS = tuple(Row(f"{regime} {label}", f"{tag}_{k}", ("nav-il", "--instruction-style", "route", *args,
+                                                      *(("--rl-weight", RL_WEIGHT) if rl else ())))
+             for regime, tag, rl in (("IL", "il", False), ("IL+RL", "ilrl", True))
+             for k, (label, args) in enumerate(_VARIANTS))
+BEGIN, END = "<!-- results_cf: begin -->", "<!-- results_cf: end -->"
+
+
+def _cli(*args: str) -> list[str]:
+    return [str(Path(sys.executable).with_name("moca-sim")), *args]
+
+
+def commands(out: Path, config: str) -> dict[str, list[str]]:
+    """Each run's training command, the speaker's first, by run folder."""
+    runs = out / "runs"
+    cmds = {SPEAKER: _cli("train", "speaker", "--config", config, "--out", str(runs / SPEAKER), "--quiet")}
+    for row in ROWS:
+        extra = [a.replace("{runs}", str(runs)) for a in row.train[1:]]
+        cmds[row.run] = _cli("train", "nav-il", "--config", config, "--out", str(runs / row.run), *extra, "--quiet")
+    return cmds
+
+
+def _gap(results: dict, key: str) -> float:
+    return results["valid_seen"][key] - results["valid_unseen"][key]
+
+
+def table(results: dict, out: Path, cmds: dict) -> str:
+    head = ["model"] + [f"{name} {s.split('_')[1]}" for _, name in COLUMNS[:2] for s in SPLITS] + \
+        ["SPL seen", "SPL unseen", "SR gap", "GP gap", "training", "command"]
+    lines = ["| " + " | ".join(head) + " |", "|---|" + "---:|" * (len(head) - 2) + "---|"]
+    for row in ROWS:
+        r = results[row.label]
+        cells = [row.label] + [f"{r[s][k]:.2f}" for k, _ in COLUMNS[:2] for s in SPLITS]
+        cells += [f"{r[s]['spl']:.2f}" for s in SPLITS]
+        cells += [f"{_gap(r, 'success'):.2f}", f"{_gap(r, 'goal_progress'):.2f}"]
+        metrics = json.loads((out / "runs" / row.run / "metrics.json").read_text())
+        cells.append(f"{metrics['train_seconds'] / 60:.1f} min")
+        cells.append("`" + shlex.join(["moca-sim", *cmds[row.run][1:]]) + "`")
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def note(results: dict) -> str:
+    """Which row narrows the seen–unseen success gap most against its regime's baseline, with the numbers."""
+    parts = []
+    for regime in ("IL", "IL+RL"):
+        base = results[f"{regime} baseline"]
+        others = [row.label for row in ROWS if row.label.startswith(regime + " +")]
+        best = min(others, key=lambda label: _gap(results[label], "success"))
+        parts.append(f"{regime}: {best[len(regime) + 1:]} narrows the SR gap most, {_gap(base, 'success'):.2f} -> "
+                     f"{_gap(results[best], 'success'):.2f} (unseen SR {base['valid_unseen']['success']:.2f} -> "
+                     f"{results[best]['valid_unseen']['success']:.2f})")
+    return "; ".join(parts) + "."
+
+
+def write_section(path: Path, text: str) -> None:
+    """Put ``text`` between this tool's markers in ``path`` (appended with them the first time), atomically."""
+    doc = path.read_text() if path.exists() else ""
+    section = f"{BEGIN}\n{text}\n{END}"
+    if BEGIN in doc and END in doc:
+        doc = doc[:doc.index(BEGIN)] + section + doc[doc.index(END) + len(END):]
+    else:
+        title = "## Speaker augmentation and counterfactual training (issue 17)"
+        doc = doc.rstrip("\n") + f"\n\n{title}\n\n{section}\n"
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(doc)
+    os.replace(tmp, path)
+
+
+def main(argv: list[str] | None = None) -> str:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
+    p.add_argument("--out", default="out/results_cf", help="runs, evaluations and table.md (default out/results_cf)")
+    p.add_argument("--config", choices=["cpu", "paper", "tiny"], default="cpu", help="every trainer's --config")
+    p.add_argument("--episodes", type=int, default=100, help="episodes per split (default 100)")
+    p.add_argument("--seed", type=int, default=0, help="the evaluation episodes' seed (default 0)")
+    p.add_argument("--docs", default="docs/results.md", help="the results page whose section this writes")
+    p.add_argument("--no-docs", action="store_true", help="write table.md only, not the docs section")
+    p.add_argument("--dry-run", action="store_true", help="print the training commands and stop")
+    args = p.parse_args(argv)
+    out = Path(args.out)
+    cmds = commands(out, args.config)
+    if args.dry_run:
+        for argv_ in cmds.values():
+            print(shlex.join(argv_))
+        return ""
+    env = os.environ | {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+    for run, argv_ in cmds.items():  # in order: augmentation needs the speaker's checkpoint
+        if (out / "runs" / run / "metrics.json").exists():
+            continue
+        print("$", shlex.join(argv_), flush=True)
+        subprocess.run(argv_, check=True, env=env, stdout=subprocess.DEVNULL)
+    results = {}
+    for row in ROWS:
+        results[row.label] = {s: evaluate_row(row, out, args.config, s, args.episodes, args.seed) for s in SPLITS}
+        print(row.label, {s: round(results[row.label][s]["success"], 3) for s in SPLITS}, flush=True)
+    speaker = json.loads((out / "runs" / SPEAKER / "metrics.json").read_text())
+    legend = (f"{args.episodes} episodes per split (seed {args.seed}), trainers' --config {args.config}, route "
+              f"instructions; GP: goal progress (m), SR: success rate, SPL; gap: seen minus unseen. The speaker "
+              f"(`{shlex.join(['moca-sim', *cmds[SPEAKER][1:]])}`): BLEU-4 "
+              f"{speaker['valid_seen_bleu4']:.3f} seen / {speaker['valid_unseen_bleu4']:.3f} unseen, CIDEr-D "
+              f"{speaker['valid_seen_cider']:.3f} / {speaker['valid_unseen_cider']:.3f}.")
+    text = legend + "\n\n" + table(results, out, cmds) + "\n\n" + note(results)
+    (out / "table.md").write_text(text + "\n")
+    (out / "results.json").write_text(json.dumps(results, indent=1) + "\n")
+    if not args.no_docs:
+        write_section(Path(args.docs), text)
+    print(text)
+    return text
+
+
+if __name__ == "__main__":
+    main()

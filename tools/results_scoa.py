@@ -1,0 +1,261 @@
+"""The asking-agent results table (issue 16): SCoA, its gates' baselines (never, random at SCoA's rate, always,
+model confusion), its ablations without L_WeTA and L_WaTA, and #10's Seq2Seq and vision-only agents, on
+valid_seen and valid_unseen houses of MocaSim/VDN-v0; written to ``table.md`` and to its own section of
+``docs/results.md``.
+
+Each trained row is one ``moca-sim train`` command (listed in the table); the gate baselines are SCoA's own
+checkpoint run with another gate (the random gate at the asking rate SCoA measured on the same split). Every
+SCoA row is evaluated oracle-free, with self-answers, as the paper evaluates SCoA, except "SCoA, oracle at test".
+Every row is evaluated greedily on the first ``--episodes`` episodes of seed ``--seed`` of each split (the same
+episodes for every row: the environment's episodes are pure functions of (seed, k)) in houses of ``--rooms``
+rooms. Everything resumes: a training command is skipped once its ``metrics.json`` exists, and an evaluation
+appends each episode's metrics to ``eval/<row>/<split>.jsonl`` and continues after the last one written. The
+first episode of each SCoA row and split is also written as a trace (``eval/<row>/<split>_trace0.json``) for
+``moca-sim viz --nav-trace``.
+
+    python tools/results_scoa.py --detector runs/maskgen/checkpoint.pt      # cpu configs, into out/results_scoa
+    python tools/results_scoa.py --config tiny --episodes 2 --rooms 2 --out out/results_scoa_tiny --no-docs
+    python tools/results_scoa.py --dry-run                                   # the commands only
+"""
+
+from __future__ import annotations
+
+import moca_sim  # noqa: F401  (sets up rendering before anything imports MuJoCo)
+
+import argparse
+import json
+import os
+import re
+import shlex
+import subprocess
+import sys
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+SPLITS = ("valid_seen", "valid_unseen")
+COLUMNS = (("goal_progress", "GP (m)", 2), ("success", "SR", 2), ("oracle_success", "OSR", 2), ("spl", "SPL", 2),
+           ("questions_per_episode", "Q/ep", 1), ("asking_rate", "ask rate", 2), ("closer_share", "closer", 2))
+BEGIN, END = "<!-- results_scoa.py: begin -->", "<!-- results_scoa.py: end -->"
+
+
+@dataclass(frozen=True)
+class Row:
+    """A line of the table: label, evaluation folder ``key``, run folder, ``moca-sim train`` arguments, and for
+    SCoA checkpoints the gate, the answers and whether the oracle is there at test."""
+
+    label: str
+    key: str
+    run: str
+    train: tuple[str, ...]
+    gate: str | None = None
+    answers: str = "self"
+    oracle: bool = False
+
+
+SCOA = ("scoa",)
+ROWS: tuple[Row, ...] = (
+    Row("Seq2Seq, vision only (#10)", "il_vision", "il_vision", ("nav-il", "--modality", "vision")),
+    Row("Seq2Seq (#10)", "il", "il", ("nav-il",)),
+    Row("Never ask", "never", "scoa", SCOA, gate="never"),
+    Row("Random ask (at SCoA's rate)", "random", "scoa", SCOA, gate="random"),
+    Row("Always ask", "always", "scoa", SCOA, gate="always"),
+    Row("Model confusion (top two within 0.1)", "confusion", "scoa", SCOA, gate="confusion"),
+    Row("SCoA without L_WeTA", "no_weta", "scoa_no_weta", ("scoa", "--no-weta-loss"), gate="learned"),
+    Row("SCoA without L_WaTA", "no_wata", "scoa_no_wata", ("scoa", "--no-wata-loss"), gate="learned"),
+    Row("SCoA (self-Q&A, no oracle)", "scoa", "scoa", SCOA, gate="learned"),
+    Row("SCoA, oracle at test", "scoa_oracle", "scoa", SCOA, gate="learned", answers="oracle", oracle=True),
+)
+
+
+#: The SCoA row (its measured asking rate sets the random gate's).
+SCOA_ROW = next(r for r in ROWS if r.key == "scoa")
+
+
+def _cli(*args: str) -> list[str]:
+    return [str(Path(sys.executable).with_name("moca-sim")), *args]
+
+
+def train_command(row: Row, out: Path, config: str, detector: str | None) -> list[str]:
+    extra = ["--detector", detector] if detector and row.train[0] == "scoa" else []
+    return _cli("train", row.train[0], "--config", config, "--out", str(out / "runs" / row.run), *row.train[1:],
+                *extra, "--quiet")
+
+
+def trained_rows() -> list[Row]:
+    """One row per run folder (the first that trains it), in training order."""
+    seen, out = set(), []
+    for row in ROWS:
+        if row.run not in seen:
+            seen.add(row.run)
+            out.append(row)
+    return out
+
+
+def _houses(env_config, split: str, rooms: int | None):
+    """The row's environment on ``split``: houses of ``rooms`` rooms (None: as it was trained)."""
+    env_config = env_config.with_split(split)
+    return env_config if rooms is None else replace(env_config, rooms=rooms, room_types=None)
+
+
+def _run_nav(row: Row, out: Path, split: str, rooms, episodes: int, seed: int, scores: list, f) -> None:
+    from agents import runs
+    from agents.nav.agent import agent_for
+    from agents.nav.config import from_dict
+    from agents.nav.env import EnvConfig
+
+    path = out / "runs" / row.run / runs.CHECKPOINT
+    ckpt = runs.read_checkpoint(path, ("nav-il", "nav-a2c", "nav-trpo"))
+    env = _houses(from_dict(EnvConfig, ckpt["config"]["env"]), split, rooms).make()
+    policy = agent_for(path)
+    try:
+        for k in range(len(scores), episodes):
+            observation, info = env.reset(seed=seed, options={"episode_index": k})
+            policy.reset(info)
+            done = False
+            while not done:
+                observation, _, terminated, truncated, info = env.step(policy(observation, info))
+                done = terminated or truncated
+            metrics = info["metrics"] | {"decisions": info["steps"]}
+            metrics["asking_rate"] = metrics["questions"] / metrics["decisions"]
+            scores.append(metrics)
+            f.write(json.dumps(metrics) + "\n")
+            f.flush()
+    finally:
+        env.close()
+
+
+def _run_scoa(row: Row, out: Path, split: str, rooms, episodes: int, seed: int, scores: list, f, rate: float | None
+              ) -> None:
+    from agents.scoa.agent import evaluate_episode, load_scoa, trained_env, write_trace
+    from agents.scoa.baselines import Gate
+    from agents.scoa.episode import EpisodeMode
+
+    policy, detector, ckpt = load_scoa(out / "runs" / row.run / "checkpoint.pt")
+    gate = Gate(row.gate, rate=0.0 if rate is None else rate, seed=seed)
+    mode = EpisodeMode(gate=gate, answers=row.answers, oracle=row.oracle)
+    env = _houses(trained_env(ckpt), split, rooms).make()
+    min_pixels = ckpt["config"]["detector"]["min_pixels"]
+    try:
+        for k in range(len(scores), episodes):
+            result = evaluate_episode(env, policy, detector, seed, k, mode, min_pixels)
+            if k == 0:
+                write_trace(env, result, out / "eval" / row.key / f"{split}_trace0.json")
+            scores.append(result.metrics)
+            f.write(json.dumps(result.metrics) + "\n")
+            f.flush()
+    finally:
+        env.close()
+
+
+def evaluate_row(row: Row, out: Path, split: str, rooms: int | None, episodes: int, seed: int,
+                 rate: float | None = None) -> dict:
+    """The row's summary on ``split``, evaluating only the episodes its ``.jsonl`` does not hold yet; ``rate`` is
+    the random gate's asking rate."""
+    import torch
+
+    from agents.scoa.agent import summarize
+
+    torch.set_num_threads(1)
+    path = out / "eval" / row.key / f"{split}.jsonl"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    scores = [json.loads(line) for line in path.read_text().splitlines()] if path.exists() else []
+    if len(scores) < episodes:
+        with path.open("a") as f:
+            if row.gate is None:
+                _run_nav(row, out, split, rooms, episodes, seed, scores, f)
+            else:
+                _run_scoa(row, out, split, rooms, episodes, seed, scores, f, rate)
+    return summarize(scores[:episodes])
+
+
+def _cell(value, digits: int) -> str:
+    return "–" if value is None else f"{value:.{digits}f}"
+
+
+def table(results: dict, out: Path, config: str, detector: str | None) -> str:
+    """The markdown table of ``results`` (label → split → summary)."""
+    head = ["model"] + [f"{name} {s.split('_')[1]}" for _, name, _ in COLUMNS for s in SPLITS] + ["training",
+                                                                                                   "command"]
+    lines = ["| " + " | ".join(head) + " |", "|---|" + "---:|" * (len(head) - 3) + "---:|---|"]
+    for row in ROWS:
+        cells = [row.label] + [_cell(results[row.label][s][key], digits) for key, _, digits in COLUMNS
+                               for s in SPLITS]
+        metrics_path = out / "runs" / row.run / "metrics.json"
+        minutes = json.loads(metrics_path.read_text())["train_seconds"] / 60 if metrics_path.exists() else None
+        cells.append("–" if minutes is None else f"{minutes:.1f} min")
+        command = shlex.join(["moca-sim", *train_command(row, out, config, detector)[1:]])
+        if row.gate not in (None, "learned"):
+            command += f"  (evaluated with the {row.gate} gate)"
+        if row.oracle:
+            command += "  (evaluated with the oracle's answers)"
+        cells.append(f"`{command}`")
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def write_docs(docs: Path, text: str) -> None:
+    """Put ``text`` between this tool's markers in ``docs`` (appended as a new section the first time)."""
+    block = f"{BEGIN}\n{text}\n{END}"
+    current = docs.read_text() if docs.exists() else ""
+    if BEGIN in current and END in current:
+        current = re.sub(re.escape(BEGIN) + ".*?" + re.escape(END), lambda _: block, current, flags=re.S)
+    else:
+        current = current.rstrip("\n") + "\n\n## The asking agent: SCoA and its baselines (issue 16)\n\n" + block + "\n"
+    tmp = docs.with_name(docs.name + ".tmp")
+    tmp.write_text(current)
+    os.replace(tmp, docs)
+
+
+def main(argv: list[str] | None = None) -> str:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
+    p.add_argument("--out", default="out/results_scoa",
+                   help="runs, evaluations and table.md (default out/results_scoa)")
+    p.add_argument("--config", choices=["cpu", "paper", "tiny"], default="cpu", help="every trainer's --config")
+    p.add_argument("--detector", default=None,
+                   help="the mask generator checkpoint SCoA detects with (default: the config's: 'reference', the "
+                   "committed one, for cpu and paper; an untrained seeded one for tiny)")
+    p.add_argument("--episodes", type=int, default=50, help="episodes per split (default 50)")
+    p.add_argument("--rooms", type=int, default=4, help="rooms of the evaluation houses (default 4)")
+    p.add_argument("--seed", type=int, default=0, help="the evaluation episodes' seed (default 0)")
+    p.add_argument("--docs", default="docs/results.md", help="the results page whose section this writes")
+    p.add_argument("--no-docs", action="store_true", help="write table.md only, not the docs section")
+    p.add_argument("--dry-run", action="store_true", help="print the training commands and stop")
+    args = p.parse_args(argv)
+    out = Path(args.out)
+    if args.dry_run:
+        for row in trained_rows():
+            print(shlex.join(train_command(row, out, args.config, args.detector)))
+        return ""
+    env = os.environ | {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+    for row in trained_rows():
+        if (out / "runs" / row.run / "metrics.json").exists():
+            continue
+        argv_ = train_command(row, out, args.config, args.detector)
+        print("$", shlex.join(argv_), flush=True)
+        subprocess.run(argv_, check=True, env=env, stdout=subprocess.DEVNULL)
+    results: dict = {}
+    order = sorted(ROWS, key=lambda r: r.key == "random")  # the random gate needs SCoA's measured rate
+    for row in order:
+        results[row.label] = {}
+        for split in SPLITS:
+            rate = results[SCOA_ROW.label][split]["asking_rate"] if row.gate == "random" else None
+            results[row.label][split] = evaluate_row(row, out, split, args.rooms, args.episodes, args.seed, rate)
+        print(row.label, {s: round(results[row.label][s]["goal_progress"], 3) for s in SPLITS}, flush=True)
+    rates = ", ".join(f"{s} {results[SCOA_ROW.label][s]['asking_rate']:.2f}" for s in SPLITS)
+    legend = (f"{args.episodes} episodes per split (seed {args.seed}) in {args.rooms}-room houses, trainers' --config "
+              f"{args.config}. GP: goal progress (m), SR/OSR: (oracle) success rate, SPL; Q/ep: questions per "
+              "episode; ask rate: questions per decision; closer: the share of questions after which the agent "
+              "was closer to the goal by the next question (or the end) than when it asked (SCoA's Fig. 4). SCoA "
+              f"rows run oracle-free with self-answers unless marked; the random gate asks at SCoA's rate ({rates}).")
+    text = legend + "\n\n" + table(results, out, args.config, args.detector)
+    (out / "table.md").write_text(text + "\n")
+    (out / "results.json").write_text(json.dumps(results, indent=1) + "\n")
+    if not args.no_docs:
+        write_docs(Path(args.docs), text)
+    print(text)
+    return text
+
+
+if __name__ == "__main__":
+    main()
