@@ -18,6 +18,7 @@ import mujoco
 import numpy as np
 
 from moca_sim.arm.ik import POS_TOL, READY, ArmIK, reached
+from moca_sim.arm.planning import Checker
 from moca_sim.arm.robot import ARM_JOINTS, BASE_JOINTS, FINGER_OPEN, FINGERS, RobotIds
 from moca_sim.scene.builder import BuiltScene
 
@@ -94,6 +95,7 @@ class Arm:
         self.steps_per_tick = max(1, int(round(CONTROL_DT / self.model.opt.timestep)))
         self.stats = MotionStats()
         self.tray: str | None = None  # what lies on the robot's tray (set there by the skills)
+        self._checker: Checker | None = None
         self._robot_geoms = set(int(g) for g in self.ids.geoms)
         self._pads = self.ids.pads
 
@@ -145,6 +147,14 @@ class Arm:
                 mujoco.mj_contactForce(self.model, d, k, wrench)
                 total += abs(wrench[0])
         return total
+
+    def checker(self, base: np.ndarray | None = None, held: str | None = None, skip: set[int] = frozenset(),
+                fingers: float | None = None) -> Checker:
+        """The collision checker of this scene (:class:`~moca_sim.arm.planning.Checker`), prepared for the
+        base at ``base`` (its reference if None), ``held`` in the hand and the instances ``skip`` left out."""
+        if self._checker is None:
+            self._checker = Checker(self)
+        return self._checker.prepare(self.base_ref if base is None else base, held, skip, fingers)
 
     # --- kinematic placement (no physics) ------------------------------------------------------
     def place_base(self, base: np.ndarray, carried: list[int] = ()) -> None:
@@ -222,6 +232,25 @@ class Arm:
             self.tick()
             if stop is not None and stop():
                 return False
+        self.settle()
+        return bool(np.abs(self.arm_q() - self.q_ref).max() < JOINT_TOL)
+
+    def follow(self, path: list[np.ndarray], speed: float = JOINT_SPEED) -> bool:
+        """Move the arm's reference along a joint-space polyline (a planned path, two postures or more)
+        with one minimum-jerk timing over its whole length (the fastest joint peaking near ``speed``),
+        then let it settle; whether the joints got to its end (within :data:`JOINT_TOL`)."""
+        path = [np.asarray(q, dtype=float) for q in path]
+        lengths = np.array([float(np.abs(b - a).max()) for a, b in zip(path, path[1:])])
+        total = float(lengths.sum())
+        cum = np.concatenate([[0.0], np.cumsum(lengths)])
+        n = int(np.ceil(max(0.3, 1.875 * total / speed) / CONTROL_DT))
+        for k in range(1, n + 1):
+            t = k / n
+            s = total * (10 * t**3 - 15 * t**4 + 6 * t**5)
+            i = min(len(lengths) - 1, int(np.searchsorted(cum, s, side="right")) - 1)
+            f = 0.0 if lengths[i] < 1e-12 else (s - cum[i]) / lengths[i]
+            self.q_ref = path[i] + (path[i + 1] - path[i]) * float(np.clip(f, 0.0, 1.0))
+            self.tick()
         self.settle()
         return bool(np.abs(self.arm_q() - self.q_ref).max() < JOINT_TOL)
 

@@ -15,7 +15,7 @@ import numpy as np
 from moca_sim.arm.control import Arm, frame, rotation_z, world_pose
 from moca_sim.catalog import get_class
 from moca_sim.arm.ik import READY
-from moca_sim.arm.robot import BASE_RADIUS, EYE_HEIGHT, FINGER_OPEN, TCP_FROM_TIP
+from moca_sim.arm.robot import BASE_RADIUS, EYE_HEIGHT, FINGER_OPEN, PAD_LENGTH, TCP_FROM_TIP
 from moca_sim.scene.builder import JointInfo
 
 MAX_SHIFT = 0.6  # m the base may drive away from its stance
@@ -129,14 +129,17 @@ def object_geometry(arm: Arm, object_id: str) -> tuple[np.ndarray, np.ndarray, n
     return np.eye(3), (lo + hi) / 2, hi - lo
 
 
-def plan_grasp(arm: Arm, object_id: str, base: np.ndarray) -> Grasp | str:
-    """The grasp for a free object, seen from a base at (x, y, yaw) (why there is none, if none).
+def plan_grasps(arm: Arm, object_id: str, base: np.ndarray) -> list[Grasp] | str:
+    """The grasps for a free object, seen from a base at (x, y, yaw), best first (why there is none, if
+    none).
 
-    From above where nothing is over the object: fingers across its narrower side if that fits
-    between them (a knife by its grip), else, for a dish or a pan (a pickupable receptacle),
-    pinching its rim nearest the robot. From the front where something is over it (a shelf, a
-    fridge): along whichever of its sides is within 50° of the robot's line of approach and
-    leaves the narrowest width across."""
+    From above where nothing hangs over the object within :data:`HAND_HEIGHT`: fingers across its
+    narrower side if that fits between them (a knife by its grip; the pads reach down to 2 mm over
+    what it lies on, so that they take a CD by its edge), else, for a dish or a pan (a pickupable
+    receptacle), pinching its rim nearest the robot. From the front: along each of its sides
+    within 60° of the robot's line of approach that leaves a width the fingers close across,
+    narrowest first; first where something hangs over it (a shelf, a fridge), after the grasp from
+    above otherwise (the arm may not get in above it: a shelf higher up, a cabinet over a counter)."""
     k = arm.built.instance_index(object_id)
     cls_name = arm.built.type_of(object_id)
     rot, center, size = object_geometry(arm, object_id)
@@ -147,37 +150,44 @@ def plan_grasp(arm: Arm, object_id: str, base: np.ndarray) -> Grasp | str:
     center = center + axes[1] * GRASP_ALONG.get(cls_name, 0.0) * size[1]
     # what stands beside it (a bin's walls) does not count: only what hangs over its footprint
     half = np.maximum(0.01, 0.5 * (np.abs(rot[:2, :2]) @ size[:2]) - 0.01)
+    above: list[Grasp] = []
+    why = ""
     if column_free(arm, center, half, top, HAND_HEIGHT, {k}):
         narrow = int(np.argmin(size[:2]))
         if size[narrow] <= MAX_GRASP_WIDTH:
             close = axes[narrow] * (1.0 if axes[narrow] @ left >= 0 else -1.0)
-            z = max(bottom + TCP_FROM_TIP + 0.004, top - 0.03)
-            return Grasp("top", pose([center[0], center[1], z], DOWN, close), DOWN, float(size[narrow]))
-        if not get_class(cls_name).receptacle:
-            return f"{object_id} is {size[narrow]:.2f} m across its narrow side, wider than the gripper opens"
-        # a dish or a pan: pinch the rim nearest the robot, the fingers closing along the radius
-        j = int(np.argmax([abs(a @ toward) for a in axes]))
-        radial = axes[j] * np.sign(axes[j] @ toward)
-        edge = center - radial * (size[j] / 2 - 0.02)
-        z = bottom + TCP_FROM_TIP + 0.004 if size[2] < 0.05 else top - 0.025
-        close = radial if radial @ left >= 0 else -radial
-        return Grasp("rim", pose([edge[0], edge[1], z], DOWN, close), DOWN, 0.04)
-    best = None
+            z = max(bottom + TCP_FROM_TIP + 0.002, top - (PAD_LENGTH - TCP_FROM_TIP))  # the palm at its top
+            above.append(Grasp("top", pose([center[0], center[1], z], DOWN, close), DOWN, float(size[narrow])))
+        elif get_class(cls_name).receptacle:
+            # a dish or a pan: pinch the rim nearest the robot, the fingers closing along the radius
+            j = int(np.argmax([abs(a @ toward) for a in axes]))
+            radial = axes[j] * np.sign(axes[j] @ toward)
+            edge = center - radial * (size[j] / 2 - 0.02)
+            z = bottom + TCP_FROM_TIP + 0.004 if size[2] < 0.05 else top - 0.025
+            close = radial if radial @ left >= 0 else -radial
+            above.append(Grasp("rim", pose([edge[0], edge[1], z], DOWN, close), DOWN, 0.04))
+        else:
+            why = f"{object_id} is {size[narrow]:.2f} m across its narrow side, wider than the gripper opens"
+    front = []
     for j in (0, 1):
         for sign in (1.0, -1.0):
             approach = axes[j] * sign
-            if approach @ toward < np.cos(np.radians(50)):
-                continue
             width = float(size[1 - j])
-            if best is None or width < best[0]:
-                best = (width, approach)
-    if best is None or best[0] > MAX_GRASP_WIDTH:
-        width = best[0] if best is not None else float(min(size[:2]))
-        return f"{object_id} is {width:.2f} m wide from the front, wider than the gripper opens"
-    width, approach = best
-    across = np.array([-approach[1], approach[0], 0.0])
-    z = bottom + float(np.clip(0.45 * size[2], 0.015, 0.06))
-    return Grasp("side", pose([center[0], center[1], z], approach, across), approach, width)
+            if approach @ toward >= np.cos(np.radians(60)) and width <= MAX_GRASP_WIDTH:
+                front.append((width, -float(approach @ toward), approach))
+    side = []
+    for width, _, approach in sorted(front, key=lambda f: f[:2]):
+        across = np.array([-approach[1], approach[0], 0.0])
+        z = bottom + float(np.clip(0.45 * size[2], 0.015, 0.06))
+        side.append(Grasp("side", pose([center[0], center[1], z], approach, across), approach, width))
+    grasps = above + side if above else side
+    if grasps:
+        return grasps
+    if why:
+        return why
+    if min(size[:2]) <= MAX_GRASP_WIDTH:
+        return f"{object_id} shows the robot no side the fingers close across"
+    return f"{object_id} is {float(min(size[:2])):.2f} m wide from the front, wider than the gripper opens"
 
 
 # --- doors and drawers -----------------------------------------------------------------------------
@@ -293,11 +303,17 @@ def stances(arm: Arm, home: np.ndarray, point: np.ndarray, desired: float, skip:
 
 def choose_stance(arm: Arm, home: np.ndarray, poses: list[mink.SE3], point: np.ndarray, desired: float,
                   skip: set[int], keep_out: list = (), drive: bool = True,
-                  seeds: tuple[np.ndarray, ...] = (READY,)) -> tuple[np.ndarray, list[np.ndarray]] | None:
+                  seeds: tuple[np.ndarray, ...] = (READY,), held: str | None = None,
+                  fingers: float | None = None) -> tuple[np.ndarray, list[np.ndarray], bool] | None:
     """The first of :func:`stances` (for working at ``point``; only ``home`` without ``drive``) from which
     the IK reaches every pose of ``poses`` (in order, the first from each of ``seeds`` in turn, each
-    other from the last): (base pose, joint solutions), or None."""
+    other from the last) with the arm (and ``held``, the fingers at ``fingers`` each) clear of the
+    scene at every one of them, the instances ``skip`` aside: (base pose, joint solutions, True);
+    where the arm touches something at every reachable stance, the first reachable one (with
+    False); None if none is reachable."""
+    fallback = None
     for base in stances(arm, home, point, desired, skip, keep_out) if drive else [home]:
+        checker = None
         for seed in seeds:
             q, sols = seed, []
             for target in poses:
@@ -306,5 +322,8 @@ def choose_stance(arm: Arm, home: np.ndarray, poses: list[mink.SE3], point: np.n
                     break
                 sols.append(q)
             else:
-                return base, sols
-    return None
+                fallback = fallback or (base, sols, False)
+                checker = checker or arm.checker(base, held, skip, fingers)
+                if all(checker.free(q, 0.0) for q in sols):
+                    return base, sols, True
+    return fallback

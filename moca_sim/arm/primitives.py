@@ -1,7 +1,7 @@
 """Manipulation skills of the arm, each judged by its physical outcome.
 
 :func:`pick` reaches a pre-grasp pose planned from the object's geometry
-(:func:`~moca_sim.arm.geometry.plan_grasp`), moves in, closes the fingers until they stall on
+(:func:`~moca_sim.arm.geometry.plan_grasps`), moves in, closes the fingers until they stall on
 the object (it is then held by friction alone: no weld), lifts it and folds to carry;
 :func:`place` lowers what the hand holds onto one of the spots it is given until it touches, and
 lets go; :func:`articulate` grips a door's or a drawer's handle and pulls (or pushes) it along
@@ -24,7 +24,7 @@ import mink
 import mujoco
 import numpy as np
 
-from moca_sim.arm.control import CONTROL_DT, Arm, rotation_z, world_pose
+from moca_sim.arm.control import CONTROL_DT, JOINT_SPEED, LINE_TOL, Arm, rotation_z, world_pose
 from moca_sim.arm.geometry import (
     BLADE_ALONG,
     DOWN,
@@ -38,13 +38,14 @@ from moca_sim.arm.geometry import (
     handle_of,
     horizontal,
     moved,
-    plan_grasp,
+    plan_grasps,
     pose,
     shifted,
     supports,
     unit,
 )
 from moca_sim.arm.ik import READY
+from moca_sim.arm.planning import connect
 from moca_sim.arm.robot import FINGER_OPEN, TCP_FROM_TIP, TRAY_CENTER, TRAY_HALF
 from moca_sim.scene.builder import JointInfo
 
@@ -53,6 +54,7 @@ LIFT = 0.12  # m an object is lifted off its support
 VIA = 0.15  # m further back a front approach starts, clear of the shelf or cabinet it reaches into
 CORRIDOR = 0.15  # m ahead of the base's centre where the hand comes out of and back into its fold
 PRESS_FORCE = 2.0  # N the fingers must press a switch with
+CARRY_SPEED = 1.0  # rad/s: the joint-space speed scale of moves with something in the hand (a loaf swings out)
 #: The empty arm folded over the base: upper arm up and back, forearm down, all within 0.15 m of the
 #: base's axis and below the camera's view at ALFRED's default horizon (30° down).
 STOW = np.array([0.0, 0.0, -1.9, 0.0, -2.7, 0.0, -0.4, 0.0])
@@ -101,17 +103,25 @@ def corridor(arm: Arm, target: mink.SE3) -> mink.SE3:
 
 def go_home(arm: Arm, home: np.ndarray, holding: str | None = None, grasp_kind: str = "top") -> None:
     """Withdraw the hand to the corridor ahead of the base, fold the arm (to carry what it holds, or
-    stowed) and drive back to the stance ``home``; where the base cannot get there, it is set there
-    (the next frame is drawn from home)."""
+    stowed) along a path clear of the scene where one is found, and drive back to the stance
+    ``home``; where the base cannot get there, it is set there (the next frame is drawn from home)."""
     name = "stow" if holding is None else ("carry_side" if grasp_kind == "side" else "carry_top")
     if holding is None and arm.tray is not None:
         name = "carry_top"  # folded, the forearm would sweep the tray
     if holding is None and arm.gap() < 2 * FINGER_OPEN - 0.01:
         arm.grip(False)
+    speed = JOINT_SPEED if holding is None else CARRY_SPEED
+    checker = arm.checker(held=holding)
     local = arm.base_frame(arm.base_ref).inverse().multiply(arm.tcp()).translation()
     if np.hypot(local[0], local[1]) > CORRIDOR + 0.1:
-        arm.line(corridor(arm, arm.tcp()), speed=0.3)
-    arm.move_joints(posture(arm, name))
+        refs, ok = arm.plan_line(corridor(arm, arm.tcp()), speed=0.3)
+        if ok and checker.refs_free(refs, tolerated=checker.hits(arm.q_ref)):
+            arm.run_refs(refs)
+            arm.settle()
+    goal = posture(arm, name)
+    path = connect(checker, arm.q_ref.copy(), goal, arm.ik.model.jnt_range)
+    if path is None or not arm.follow(path, speed):
+        arm.move_joints(goal, speed)
     away = np.abs(arm.base_ref - home).max() > 1e-6 or np.abs(arm.base_pose() - home).max() > 0.01
     if away and not arm.drive_base(home):
         arm.place_base(home, [arm.built.free_qpos[holding]] if holding is not None else [])
@@ -127,21 +137,36 @@ def holds(arm: Arm, object_id: str) -> bool:
     return left and right
 
 
-def _go(arm: Arm, base: np.ndarray, q: np.ndarray, target: mink.SE3, direct: bool = False) -> bool:
-    """Drive to the stance ``base`` and bring the hand to ``target`` (joint positions ``q``): a joint
-    move to the :func:`corridor` pose, then a straight line out (a joint move straight to ``q`` where
-    the corridor pose is out of reach, or ``direct``); whether the hand got there."""
+def _go(arm: Arm, base: np.ndarray, q: np.ndarray, target: mink.SE3, direct: bool = False,
+        held: str | None = None, skip: set[int] = frozenset(), fingers: float | None = None) -> bool:
+    """Drive to the stance ``base`` and bring the hand to ``target`` (joint positions ``q``) clear of the
+    scene (the instances ``skip`` aside, ``held`` in the hand, the fingers at ``fingers`` each): a
+    joint move to the :func:`corridor` pose and a straight line out where both are free, else a
+    planned joint-space path straight to ``q``; where no free way is found, the corridor move and
+    the line (or the joint move straight to ``q``) all the same. ``direct``: over the base (its
+    tray), in above it from where the hand is, then straight down. Whether the hand got there."""
     arm.drive_base(base)
-    if direct:  # over the base (its tray): in above it from where the hand is, then straight down
+    if direct:
         over = arm.tcp().translation()
         over = mink.SE3.from_rotation_and_translation(target.rotation(), np.array(
             [*target.translation()[:2], max(float(over[2]), float(target.translation()[2]))]))
         return arm.line(over, speed=0.3) and arm.line(target, speed=0.3)
+    checker = arm.checker(base, held, skip, fingers)
+    speed = JOINT_SPEED if held is None else CARRY_SPEED
+    limits = arm.ik.model.jnt_range
     via = corridor(arm, target)
     q_via, ok = arm.solve(via, q0=q)
-    if ok and arm.move_joints(q_via):
+    refs, line_ok = arm.plan_line(target, q0=q_via, speed=0.3) if ok else ([], False)
+    if line_ok and checker.refs_free(refs):
+        path = connect(checker, arm.q_ref.copy(), q_via, limits)
+        if path is not None:
+            return arm.follow(path, speed) and arm.run_refs(refs) and arm.settle(target) < LINE_TOL
+    path = connect(checker, arm.q_ref.copy(), q, limits)
+    if path is not None:
+        return arm.follow(path, speed)
+    if ok and arm.move_joints(q_via, speed):
         return arm.line(target, speed=0.3)
-    return arm.move_joints(q)
+    return arm.move_joints(q, speed)
 
 
 # --- pick and place ---------------------------------------------------------------------------------
@@ -150,23 +175,32 @@ def pick(arm: Arm, object_id: str, home: np.ndarray, drive: bool = True,
     """Reach a pre-grasp pose, move in, close on the object, lift it off its support and fold to carry
     (``drive=False``: the base stays at ``home``, for what lies on its own tray).
 
-    Succeeds when, folded, both pads still touch the object and it hangs clear of where it lay."""
-    grasp = plan_grasp(arm, object_id, home)
-    if isinstance(grasp, str):
-        return Outcome(False, grasp), None
+    The grasp is the first of :func:`~moca_sim.arm.geometry.plan_grasps` for which a stance reaches
+    its poses with the arm clear of the scene (else the first reachable at all). Succeeds when,
+    folded, both pads still touch the object and it hangs clear of where it lay."""
+    grasps = plan_grasps(arm, object_id, home)
+    if isinstance(grasps, str):
+        return Outcome(False, grasps), None
     k = arm.built.instance_index(object_id)
-    side = grasp.kind == "side"
-    pre = shifted(grasp.tcp, -grasp.approach * PRE_GRASP)
-    lift = shifted(grasp.tcp, UP * (0.03 if side else LIFT))
-    poses = ([shifted(pre, -grasp.approach * VIA)] if side else []) + [pre, grasp.tcp, lift]
-    stance = choose_stance(arm, home, poses, grasp.tcp.translation(), 0.62 if side else 0.55, {k}, drive=drive,
-                           seeds=seeds)
-    if stance is None:
+    chosen = None
+    for grasp in grasps:
+        side = grasp.kind == "side"
+        pre = shifted(grasp.tcp, -grasp.approach * PRE_GRASP)
+        lift = shifted(grasp.tcp, UP * (0.03 if side else LIFT))
+        poses = ([shifted(pre, -grasp.approach * VIA)] if side else []) + [pre, grasp.tcp, lift]
+        opening = min(2 * FINGER_OPEN, grasp.width + 0.05)
+        stance = choose_stance(arm, home, poses, grasp.tcp.translation(), 0.62 if side else 0.55, {k},
+                               drive=drive, seeds=seeds, fingers=opening / 2)
+        if stance is not None and (chosen is None or stance[2]):
+            chosen = (grasp, side, lift, poses, opening, stance)
+            if stance[2]:
+                break
+    if chosen is None:
         return Outcome(False, f"{object_id} is out of the arm's reach"), None
-    base, sols = stance
+    grasp, side, lift, poses, opening, (base, sols, _) = chosen
     z0 = float(world_pose(arm.data, arm.built.free_qpos[object_id]).translation()[2])
-    arm.grip(False, width=min(2 * FINGER_OPEN, grasp.width + 0.05))
-    if not _go(arm, base, sols[-3], poses[-3], direct=not drive):
+    arm.grip(False, width=opening)
+    if not _go(arm, base, sols[-3], poses[-3], direct=not drive, skip={k}, fingers=opening / 2):
         go_home(arm, home)
         return Outcome(False, f"the arm was stopped on its way to {object_id}"), None
     arm.line(grasp.tcp, speed=0.15)
@@ -224,11 +258,11 @@ def place(arm: Arm, object_id: str, spots, home: np.ndarray, from_front: bool, g
             pre = shifted(target, UP * PRE_GRASP)
             poses = [pre, target]
         stance = choose_stance(arm, home, poses, target.translation(), 0.62 if from_front else 0.55, {k},
-                               drive=drive, seeds=seeds)
+                               drive=drive, seeds=seeds, held=object_id)
         if stance is None:
             continue
-        base, sols = stance
-        if not _go(arm, base, sols[-2], poses[-2], direct=not drive):
+        base, sols, _ = stance
+        if not _go(arm, base, sols[-2], poses[-2], direct=not drive, held=object_id):
             go_home(arm, home, object_id, grasp_kind)
             return Outcome(False, "the arm was stopped on its way there")
         arm.line(target, speed=0.15)
@@ -307,16 +341,17 @@ def articulate(arm: Arm, joint: JointInfo, goal: float, home: np.ndarray, timeou
     path = [moved(arm, joint, grasp, delta * f) for f in (0.25, 0.5, 0.75, 1.0)]
     pre = shifted(grasp, normal * PRE_GRASP)
     keep_out = _sweep(arm, joint, grasp, delta)
-    stance = choose_stance(arm, home, [pre, grasp, *path], path[1].translation(), 0.6,
-                           {arm.built.instance_index(joint.object_id)}, keep_out)
+    door = {arm.built.instance_index(joint.object_id)}
+    stance = choose_stance(arm, home, [pre, grasp, *path], path[1].translation(), 0.6, door, keep_out,
+                           fingers=0.03)
     if stance is None:  # not all the way: how far does it go from the best stance?
-        stance = choose_stance(arm, home, [pre, grasp, path[1]], path[0].translation(), 0.6,
-                               {arm.built.instance_index(joint.object_id)}, keep_out)
+        stance = choose_stance(arm, home, [pre, grasp, path[1]], path[0].translation(), 0.6, door, keep_out,
+                               fingers=0.03)
         if stance is None:
             return Outcome(False, f"the handle of {joint.object_id} is out of the arm's reach")
-    base, sols = stance
+    base, sols, _ = stance
     arm.grip(False, width=0.06)
-    if not _go(arm, base, sols[0], pre):
+    if not _go(arm, base, sols[0], pre, skip=door, fingers=0.03):
         go_home(arm, home)
         return Outcome(False, f"the arm was stopped on its way to {joint.object_id}")
     arm.line(grasp, speed=0.12)
@@ -438,12 +473,12 @@ def press(arm: Arm, object_id: str, home: np.ndarray) -> Outcome:
     contact = pose(face - toward * TCP_FROM_TIP, toward, np.cross(UP, toward))  # fingers' closing axis level
     pre = shifted(contact, -toward * 0.1)
     push = shifted(contact, toward * 0.04)
-    stance = choose_stance(arm, home, [pre, contact, push], face, 0.6, {k})
+    stance = choose_stance(arm, home, [pre, contact, push], face, 0.6, {k}, fingers=0.0)
     if stance is None:
         return Outcome(False, f"{object_id} is out of the arm's reach")
-    base, sols = stance
+    base, sols, _ = stance
     arm.grip(True)
-    if not _go(arm, base, sols[0], pre):
+    if not _go(arm, base, sols[0], pre, skip={k}, fingers=0.0):
         go_home(arm, home)
         return Outcome(False, f"the arm was stopped on its way to {object_id}")
     peak = [0.0]
@@ -476,11 +511,11 @@ def cut(arm: Arm, knife: str, object_id: str, home: np.ndarray, grasp_kind: str)
     above = shifted(tcp, top + UP * 0.04 - blade)
     down = shifted(above, DOWN * 0.08)
     along = knife_pose.rotation().as_matrix()[:, 1]
-    stance = choose_stance(arm, home, [above, down], top, 0.55, {k, arm.built.instance_index(knife)})
+    stance = choose_stance(arm, home, [above, down], top, 0.55, {k, arm.built.instance_index(knife)}, held=knife)
     if stance is None:
         return Outcome(False, f"{object_id} is out of the knife's reach")
-    base, sols = stance
-    if not _go(arm, base, sols[0], above):
+    base, sols, _ = stance
+    if not _go(arm, base, sols[0], above, held=knife, skip={k}):
         go_home(arm, home, knife, grasp_kind)
         return Outcome(False, f"the arm was stopped on its way to {object_id}")
     peak = [0.0]
