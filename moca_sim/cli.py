@@ -252,7 +252,10 @@ def cmd_eval(args: argparse.Namespace) -> int:
                                 f"give --task-family {recorded}")
     if family == "navigation":
         return _eval_navigation(args)
-    checkpoint = None if args.checkpoint is None else str(Path(args.checkpoint).resolve())
+    # a file is made absolute (workers may start elsewhere); a name such as ``reference`` is the agent's to resolve
+    checkpoint = args.checkpoint
+    if checkpoint is not None and Path(checkpoint).is_file():
+        checkpoint = str(Path(checkpoint).resolve())
     settings = EvalSettings(args.agent, str(Path(args.data)), args.split, args.seed,
                             0 if args.annotation is None else args.annotation, checkpoint, args.subgoals)
     summary = evaluate(settings, args.out, args.workers, args.max_episodes, progress=not args.quiet,

@@ -251,6 +251,16 @@ def _record_time(path: Path, name: str, minutes: float) -> None:
     path.write_text(json.dumps(times, indent=1))
 
 
+def _training_minutes(run: Path) -> str:
+    """A training run's time in minutes over all its sessions: the ``seconds`` of its ``log.csv``'s last row."""
+    log = run / "log.csv"
+    rows = log.read_text().splitlines() if log.exists() else []
+    if len(rows) < 2:
+        return "–"
+    seconds = dict(zip(rows[0].split(","), rows[-1].split(","))).get("seconds")
+    return f"{float(seconds) / 60:.1f}" if seconds else "–"
+
+
 def _pct(x: float | None) -> str:
     return "–" if x is None else f"{100 * x:.1f}"
 
@@ -374,11 +384,13 @@ def table(args: argparse.Namespace, jobs: list[Job], pictures: Path | None = Non
             cells += [str(s.get(k, "–")) for k in ("episodes", "mean_steps", "failures_per_episode")]
         lines.append(f"| {row.label} | " + " | ".join(cells) + " |")
     lines += ["", "Interactions (all episodes of both splits): how many the agent tried, how many succeeded, and for "
-              "object-centric agents how often the mask generator found no instance of the class the agent predicted "
-              "(an empty mask, a failed step):", "",
-              "| Agent | interactions | succeeded | class not detected |", "|---|---|---|---|"]
+              "object-centric agents how often the mask generator found no instance of the class the agent chose: "
+              "then the region around that class's probability peak stands in, or, with no peak, an empty mask "
+              "(a failed step):", "",
+              "| Agent | interactions | succeeded | class not detected: peak region | class not detected: empty mask |",
+              "|---|---|---|---|---|"]
     for row in ROWS:
-        tried = ok = missing = 0
+        tried = ok = peak = empty = 0
         for split in SPLITS:
             log = eval_dir(out, row, split) / "episodes.jsonl"
             for line in log.read_text().splitlines() if log.exists() else []:
@@ -386,11 +398,12 @@ def table(args: argparse.Namespace, jobs: list[Job], pictures: Path | None = Non
                     if a["mask"] is not None or "note" in a:
                         tried += 1
                         ok += a["success"]
-                        missing += "not detected" in a.get("note", "")
+                        peak += "not detected: its peak region" in a.get("note", "")
+                        empty += a.get("note", "").endswith("not detected")
         if tried:
             lines.append(
                 f"| {row.label} | {tried} | {ok} ({100 * ok / tried:.1f} %) | "
-                f"{missing} ({100 * missing / tried:.1f} %) |"
+                f"{peak} ({100 * peak / tried:.1f} %) | {empty} ({100 * empty / tried:.1f} %) |"
             )
     subgoal_rows = [(row, split) for row in ROWS if row.label in SUBGOAL_ROWS for split in SPLITS]
     found = {(row.label, split): json.loads(p.read_text()) for row, split in subgoal_rows
@@ -431,7 +444,8 @@ def table(args: argparse.Namespace, jobs: list[Job], pictures: Path | None = Non
             "",
             f"Mask generator (ResNet-18 at half width with a stride-2 refinement path, {args.size}×{args.size}, "
             f"trained from scratch on every 4th trial frame and {args.per_trial} perception frames per train trial: "
-            f"{m['step']} steps, {m['epoch']} epochs; {minutes.get('maskgen', '–')} min), on the valid splits' "
+            f"{m['step']} steps, {m['epoch']} epochs; {_training_minutes(mg.parent)} min of training), on the valid "
+            "splits' "
             "trial frames (what the agents see):",
             "",
             "| split | frames | semantic mIoU | instance mean best IoU | recall@0.5 | precision@0.5 |",
@@ -462,7 +476,8 @@ def table(args: argparse.Namespace, jobs: list[Job], pictures: Path | None = Non
             )
     if pictures is not None:
         lines += curve_pictures(out, jobs, pictures)
-    lines += ["", "## Commands", "", "Each step, in order (`python tools/results.py` runs them, two at a time):", ""]
+    lines += ["", "## Commands", "", "Each step, in order (`python tools/results.py` runs them, two at a time), with "
+              "the wall-clock minutes of the run that finished it (a step resumed across sessions: its last part):", ""]
     for job in jobs:
         argv = [Path(job.argv[0]).name, *job.argv[1:]]
         took = f" ({minutes[job.name]} min)" if job.name in minutes else ""

@@ -11,6 +11,7 @@ from agents import reference
 from agents.imitation.train import CPU, load_policy, train_policy
 from agents.maskgen.train import load_maskgen
 from agents.runs import read_checkpoint
+from moca_sim.cli import main
 from moca_sim.errors import InvalidValueError
 from moca_sim.eval.runner import EvalSettings, evaluate
 
@@ -64,7 +65,26 @@ def test_reference_names_what_is_missing_or_ambiguous(trained, folder):
         read_checkpoint("reference", ("moca", "seq2seq"))
 
 
-def test_eval_with_the_reference_checkpoint(trained, tiny_data, folder, tmp_path):
+def test_eval_with_the_reference_checkpoint(trained, tiny_data, folder, tmp_path, monkeypatch):
     reference.export_reference(trained, "cmd", folder)
     settings = EvalSettings("moca", str(tiny_data), "valid_seen", checkpoint="reference", max_steps=5)
     assert evaluate(settings, tmp_path / "eval", progress=False)["episodes"] == 1
+    # and from the command line, in another directory than the package's (the name is not a path)
+    monkeypatch.chdir(tmp_path)
+    assert main(["eval", "--agent", "moca", "--checkpoint", "reference", "--data", str(tiny_data), "--split",
+                 "valid_seen", "--out", str(tmp_path / "cli"), "--quiet"]) == 0
+    assert json.loads((tmp_path / "cli" / "summary.json").read_text())["checkpoint"] == "reference"
+
+
+def test_the_committed_references_match_their_manifest_and_load():
+    """agents/reference/ as committed (tools/export_reference.py after tools/results.py): each file is the one
+    its manifest hashes, and each loads by the name ``reference`` as its kind."""
+    manifest = json.loads((reference.FOLDER / "manifest.json").read_text())
+    assert set(manifest) == {"maskgen.pt", "moca.pt", "seq2seq.pt"}
+    for name, entry in manifest.items():
+        data = (reference.FOLDER / name).read_bytes()
+        assert len(data) == entry["bytes"] and hashlib.sha256(data).hexdigest() == entry["sha256"], name
+        assert entry["command"].startswith(f"moca-sim train {entry['kind']} ")
+    assert load_maskgen("reference").training is False
+    assert load_policy("reference", ("moca",)).kind == "moca"
+    assert load_policy("reference", ("seq2seq",)).kind == "seq2seq"
