@@ -468,7 +468,8 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--episode", default="0", help="the episode: its index in the split or its task_id (default 0)")
     p.add_argument("--compare", nargs="+", metavar="DIR", help="evaluation folders to compare in one plot")
     p.add_argument("--nav-trace", metavar="FILE", help="a navigation episode's trace (moca_sim.viz.nav_trace: each "
-                   "step's action, question, oracle's answer or self-answer and ask probability) to draw as a video")
+                   "step's action, and where the agent wrote them its question, the oracle's answer or self-answer, "
+                   "ask probability, the speaker's instruction and scores) to draw as a video")
     p.add_argument("--metric", default="success_rate", help="metric to plot with --compare (default success_rate)")
     p.add_argument("--fps", type=float, default=4, help="video frames per second (default 4)")
     p.add_argument("--out", required=True, help="output file (.mp4 for --run, .png for --compare)")

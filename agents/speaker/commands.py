@@ -1,10 +1,13 @@
-"""The speaker's sub-command, registered in ``pyproject.toml`` (group ``moca_sim.trainers``): ``moca-sim train
-speaker`` (route instructions from trajectories, :mod:`agents.speaker.train`)."""
+"""The speaker's sub-commands, registered in ``pyproject.toml``: ``moca-sim train speaker`` (group
+``moca_sim.trainers``: route instructions from trajectories, :mod:`agents.speaker.train`) and ``moca-sim explain``
+(group ``moca_sim.commands``: one episode walked by the explaining controller as a navigation trace,
+:func:`agents.speaker.explain.explain_episode`)."""
 
 from __future__ import annotations
 
 import argparse
 
+from moca_sim.errors import InvalidValueError
 from moca_sim.plugins import Command
 
 
@@ -43,4 +46,58 @@ SPEAKER = Command(
                 "run started again continues from the checkpoint.",
     add_arguments=_arguments,
     run=_run,
+)
+
+
+def _explain_arguments(p: argparse.ArgumentParser) -> None:
+    """The options of ``moca-sim explain``."""
+    p.add_argument("--speaker", required=True, help="the speaker's checkpoint.pt (moca-sim train speaker)")
+    p.add_argument("--policy", required=True, help="the navigation policy's checkpoint.pt (moca-sim train nav-il, "
+                   "a2c or trpo); the episode is drawn from its environment")
+    p.add_argument("--split", default="valid_unseen", help="whose scenes (or which --data split) the episode is "
+                   "drawn from (default valid_unseen)")
+    p.add_argument("--data", help="a navigation dataset folder: explain its --split episode (default: the "
+                   "environment's own sampler)")
+    p.add_argument("--episode", type=int, default=0, help="the episode's index (default 0)")
+    p.add_argument("--seed", type=int, default=0, help="the episode order's seed (default 0)")
+    p.add_argument("--speaker-weight", type=float, default=1.0,
+                   help="the speaker's score's weight against the policy's (default 1)")
+    p.add_argument("--out", required=True, help="the trace file to write (JSON)")
+
+
+def _explain(args: argparse.Namespace) -> int:
+    import json
+
+    from agents.nav.agent import load_policy
+    from agents.nav.env import EnvConfig
+    from agents.speaker.explain import explain_episode
+    from agents.speaker.train import load_speaker
+
+    try:
+        speaker, _ = load_speaker(args.speaker)
+    except InvalidValueError as e:
+        raise InvalidValueError(f"--speaker: {e}") from None
+    try:
+        policy, ckpt = load_policy(args.policy)
+    except InvalidValueError as e:
+        raise InvalidValueError(f"--policy: {e}") from None
+    env = EnvConfig(**ckpt["config"]["env"]).with_split(args.split).make(args.data)
+    try:
+        trace, metrics = explain_episode(env, policy, speaker, args.episode, args.out, args.seed, args.speaker_weight)
+    finally:
+        env.close()
+    print(json.dumps(metrics, indent=1))
+    print(f"wrote {trace}; draw it with moca-sim viz --nav-trace {trace} --out explain.mp4")
+    return 0
+
+
+EXPLAIN = Command(
+    help="navigation: one episode walked by the explaining controller, with the speaker's instructions, as a trace",
+    description="Walk episode --episode of --split with seed 002's explaining controller (each candidate action "
+                "scored by --policy's log-probability plus the --speaker's per-word log-likelihood of the given "
+                "instruction for the path with it) and write a navigation trace to --out: each step's action, the "
+                "instruction the speaker writes for the path so far and the chosen action's two scores. moca-sim "
+                "viz --nav-trace FILE --out x.mp4 draws it, the speaker's instruction under the given one.",
+    add_arguments=_explain_arguments,
+    run=_explain,
 )

@@ -7,9 +7,15 @@ action, and takes the best (``speaker_weight`` weighs the two). The partial path
 the frames seen so far with the actions taken from them, so a candidate needs no look-ahead rendering. Each
 step's explanation (``explanations``): the given instruction, the instruction the speaker writes for the path
 so far with the chosen action (the controller's account of what it did), and every candidate's scores.
+
+:func:`explain_episode` runs it on one episode and writes a :mod:`moca_sim.viz.nav_trace` file with each step's
+synthesized instruction and the chosen action's scores (``moca-sim explain``; ``moca-sim viz --nav-trace`` draws it).
 """
 
 from __future__ import annotations
+
+import os
+from pathlib import Path
 
 import numpy as np
 import torch
@@ -60,3 +66,26 @@ class ExplainingController:
                        for a, s in zip(self.candidates, speaker_logp)}})
         self.prev = action
         return action
+
+
+def explain_episode(env, policy: NavPolicy, speaker: Speaker, index: int, path: str | os.PathLike, seed: int = 0,
+                    speaker_weight: float = 1.0) -> tuple[Path, dict]:
+    """Episode ``index`` of ``seed`` of ``env`` (MocaSim/VDN-v0, possibly wrapped) walked by an
+    :class:`ExplainingController`, written as a navigation trace at ``path``: each step's action, the speaker's
+    instruction for the path up to and with it (``synthesized``) and the chosen action's ``scores`` (``policy``
+    and ``speaker`` log-probabilities); the trace's path and the episode's metrics."""
+    from moca_sim.envs.vdn import MOVES, check_int
+    from moca_sim.viz.nav_trace import write_nav_trace
+
+    controller = ExplainingController(policy, speaker, env.unwrapped.vocab, speaker_weight)
+    obs, info = env.reset(seed=int(seed), options={"episode_index": check_int("episode", index, 0)})
+    controller.reset(info)
+    done = False
+    while not done:
+        obs, _, terminated, truncated, info = env.step(controller(obs, info))
+        done = terminated or truncated
+    steps = [{"action": MOVES[e["action"]], "synthesized": e["synthesized"], "scores": e["scores"][e["action"]]}
+             for e in controller.explanations]
+    base = env.unwrapped
+    trace = write_nav_trace(path, base.sim.spec, base.episode, (base.width, base.height), base.instruction, steps)
+    return trace, info["metrics"]

@@ -1,12 +1,19 @@
-"""A navigation episode with its questions as a video: each step's frame with the action, the question asked, the
-oracle's answer (or the agent's self-answer) and the gate's probability of asking.
+"""A navigation episode as a video: each step's frame with the action, the question asked, the oracle's answer
+(or the agent's self-answer) and the gate's probability of asking, or the instruction a speaker writes for the
+path so far beside the given one.
 
 A trace is a JSON file (:func:`write_nav_trace`): the episode's SceneSpec and
 :class:`~moca_sim.tasks.navigation.NavigationEpisode`, the frame size, the instruction, and one entry per step
-(``action``: a navigation action name or ``Stop``; optionally ``question``, ``answer``, ``self_answer``,
-``yes_probability``, ``gate_probability``). :func:`nav_trace_video` re-simulates the walk from the episode's
-start (the simulator is deterministic) and writes the video; ``moca-sim viz --nav-trace FILE --out x.mp4``
-calls it. Any agent can write a trace; SCoA's evaluation does (``tools/results_scoa.py``).
+(``action``: a navigation action name or ``Stop``; optionally the fields of :data:`STEP_FIELDS`: ``question``,
+``answer``, ``self_answer``, ``yes_probability``, ``gate_probability``, and ``synthesized``, the instruction a
+speaker writes for the path up to and with this step's action, and ``scores``, names to numbers, e.g. the
+chosen action's policy and speaker log-probabilities). A step with ``synthesized`` is drawn under
+``given: <instruction>`` as ``speaker: <synthesized>``. :func:`nav_trace_frames` re-simulates the walk from
+the episode's start (the simulator is deterministic) and annotates its frames; :func:`nav_trace_video` writes
+them as a video, and ``moca-sim viz --nav-trace FILE --out x.mp4`` calls it. Any agent can write a trace:
+SCoA's evaluation does (``tools/results_scoa.py``), and the speaker's explaining controller
+(``moca-sim explain``). ``synthesized`` and ``scores`` were added to version 1 without changing it: a trace
+without them is drawn as before.
 """
 
 from __future__ import annotations
@@ -26,15 +33,45 @@ from moca_sim.tasks.navigation import NavigationEpisode
 from moca_sim.viz.video import annotate, write_video
 
 TRACE_VERSION = 1
+#: The optional fields of a trace step, each with what its value must be (a field may also be null).
+STEP_FIELDS = {"question": "a string", "answer": "a string", "self_answer": "a boolean",
+               "yes_probability": "a number", "gate_probability": "a number", "synthesized": "a string",
+               "scores": "an object of names to numbers"}
+
+
+def _is_number(value: object) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+_CHECKS = {"a string": lambda v: isinstance(v, str), "a boolean": lambda v: isinstance(v, bool), "a number": _is_number,
+           "an object of names to numbers": lambda v: isinstance(v, dict) and all(
+               isinstance(name, str) and _is_number(x) for name, x in v.items())}
+
+
+def check_step(k: int, step: object) -> None:
+    """Step ``k`` of a trace is an object with a known ``action`` and the fields of :data:`STEP_FIELDS`, each of
+    its type; else an error naming the step, the field and the value."""
+    if not isinstance(step, dict):
+        raise InvalidValueError(f"trace step {k} must be an object, got {step!r}")
+    if step.get("action") not in (*NAVIGATION, STOP):
+        raise InvalidValueError(f"trace step {k}: action must be one of {', '.join((*NAVIGATION, STOP))}, "
+                                f"got {step.get('action')!r}")
+    for name, value in step.items():
+        if name == "action":
+            continue
+        if name not in STEP_FIELDS:
+            raise InvalidValueError(f"trace step {k}: unknown field {name!r} (value {value!r}); a step's fields are "
+                                    f"action, {', '.join(STEP_FIELDS)}")
+        if value is not None and not _CHECKS[STEP_FIELDS[name]](value):
+            raise InvalidValueError(f"trace step {k}: {name} must be {STEP_FIELDS[name]} or null, got "
+                                    f"{value!r} ({type(value).__name__})")
 
 
 def write_nav_trace(path: str | os.PathLike, spec: SceneSpec, episode: NavigationEpisode, size: tuple[int, int],
                     instruction: str, steps: Sequence[dict]) -> Path:
     """Write a trace (see the module doc) atomically; its path. ``size`` is (width, height)."""
     for k, step in enumerate(steps):
-        if step.get("action") not in (*NAVIGATION, STOP):
-            raise InvalidValueError(f"trace step {k}: action must be one of {', '.join((*NAVIGATION, STOP))}, "
-                                    f"got {step.get('action')!r}")
+        check_step(k, step)
     path = Path(path)
     data = {"version": TRACE_VERSION, "scene": spec.to_json(), "episode": episode.to_json(),
             "width": int(size[0]), "height": int(size[1]), "instruction": instruction, "steps": list(steps)}
@@ -44,8 +81,17 @@ def write_nav_trace(path: str | os.PathLike, spec: SceneSpec, episode: Navigatio
     return path
 
 
+def _text(step: dict, instruction: str) -> list[str]:
+    """The instruction, labelled ``given:`` above the step's ``speaker:`` line where it has ``synthesized``."""
+    if step.get("synthesized") is None:
+        return [instruction]
+    return [f"given: {instruction}", f"speaker: {step['synthesized']}"]
+
+
 def _lines(k: int, n: int, step: dict, instruction: str) -> list[str]:
-    lines = [instruction, f"step {k + 1}/{n}: {step['action']}"]
+    lines = [*_text(step, instruction), f"step {k + 1}/{n}: {step['action']}"]
+    if step.get("scores"):
+        lines.append("scores: " + ", ".join(f"{name} {value:.2f}" for name, value in step["scores"].items()))
     if step.get("gate_probability") is not None:
         lines.append(f"ask probability {step['gate_probability']:.2f}")
     if step.get("question"):
@@ -58,16 +104,21 @@ def _lines(k: int, n: int, step: dict, instruction: str) -> list[str]:
     return lines
 
 
-def nav_trace_video(trace: str | os.PathLike, out: str | os.PathLike, fps: float = 4) -> Path:
-    """Write the video of a trace file to ``out``; the path written."""
+def nav_trace_frames(trace: str | os.PathLike) -> list[np.ndarray]:
+    """The annotated frames of a trace file: one per step (the view before its action), then the end's."""
     trace = Path(trace)
     if not trace.is_file():
         raise InvalidValueError(f"navigation trace {trace} does not exist")
     data = json.loads(trace.read_text())
     if data.get("version") != TRACE_VERSION:
         raise InvalidValueError(f"{trace}: trace version {data.get('version')!r}, expected {TRACE_VERSION}")
-    spec, episode = SceneSpec.from_json(data["scene"]), NavigationEpisode.from_json(data["episode"])
     steps = data["steps"]
+    for k, step in enumerate(steps):
+        try:
+            check_step(k, step)
+        except InvalidValueError as e:
+            raise InvalidValueError(f"{trace}: {e}") from None
+    spec, episode = SceneSpec.from_json(data["scene"]), NavigationEpisode.from_json(data["episode"])
     frames: list[np.ndarray] = []
     with Simulator(SimConfig(width=data["width"], height=data["height"])) as sim:
         sim.reset(spec, pose=episode.start)
@@ -75,5 +126,11 @@ def nav_trace_video(trace: str | os.PathLike, out: str | os.PathLike, fps: float
             frames.append(annotate(sim.rgb().copy(), _lines(k, len(steps), step, data["instruction"]), None))
             if step["action"] != STOP:
                 sim.step(step["action"])
-        frames.append(annotate(sim.rgb().copy(), [data["instruction"], "end"], None))
-    return write_video(out, frames, fps=fps)
+        last = _text(steps[-1], data["instruction"]) if steps else [data["instruction"]]
+        frames.append(annotate(sim.rgb().copy(), [*last, "end"], None))
+    return frames
+
+
+def nav_trace_video(trace: str | os.PathLike, out: str | os.PathLike, fps: float = 4) -> Path:
+    """Write the video of a trace file (:func:`nav_trace_frames`) to ``out``; the path written."""
+    return write_video(out, nav_trace_frames(trace), fps=fps)
