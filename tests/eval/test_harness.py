@@ -175,8 +175,9 @@ def test_bad_input_gets_a_clear_error(eval_data, tmp_path):
         _run(tmp_path / "nowhere", "random", "valid_seen", tmp_path / "o")
     with pytest.raises(InvalidValueError, match="splits present"):
         _run(eval_data, "random", "train", tmp_path / "o")
-    with pytest.raises(InvalidValueError, match="unknown agent 'nobody'; installed agents: expert, moca, "):
+    with pytest.raises(InvalidValueError, match="unknown agent 'nobody'; installed agents: expert, ") as error:
         load_agent("nobody")
+    assert all(f" {name}," in str(error.value) for name in ("moca", "random", "seq2seq"))  # the others too
     with pytest.raises(InvalidValueError, match="cannot load"):
         load_agent("no_such_module:Agent")
     _run(eval_data, "random", "valid_seen", tmp_path / "o2", max_episodes=1)
