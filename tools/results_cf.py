@@ -27,6 +27,7 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+import doc_sections  # noqa: E402
 from results_nav import COLUMNS, SPLITS, Row, evaluate_row  # noqa: E402
 
 SPEAKER = "speaker"
@@ -91,16 +92,8 @@ def note(results: dict) -> str:
 
 def write_section(path: Path, text: str) -> None:
     """Put ``text`` between this tool's markers in ``path`` (appended with them the first time), atomically."""
-    doc = path.read_text() if path.exists() else ""
-    section = f"{BEGIN}\n{text}\n{END}"
-    if BEGIN in doc and END in doc:
-        doc = doc[:doc.index(BEGIN)] + section + doc[doc.index(END) + len(END):]
-    else:
-        title = "## Speaker augmentation and counterfactual training (issue 17)"
-        doc = doc.rstrip("\n") + f"\n\n{title}\n\n{section}\n"
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(doc)
-    os.replace(tmp, path)
+    doc_sections.write_section(path, text, BEGIN, END,
+                               "## Speaker augmentation and counterfactual training (issue 17)")
 
 
 def main(argv: list[str] | None = None) -> str:

@@ -25,12 +25,14 @@ import moca_sim  # noqa: F401  (sets up rendering before anything imports MuJoCo
 import argparse
 import json
 import os
-import re
 import shlex
 import subprocess
 import sys
 from dataclasses import dataclass, replace
 from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import doc_sections  # noqa: E402
 
 SPLITS = ("valid_seen", "valid_unseen")
 COLUMNS = (("goal_progress", "GP (m)", 2), ("success", "SR", 2), ("oracle_success", "OSR", 2), ("spl", "SPL", 2),
@@ -195,15 +197,7 @@ def table(results: dict, out: Path, config: str, detector: str | None) -> str:
 
 def write_docs(docs: Path, text: str) -> None:
     """Put ``text`` between this tool's markers in ``docs`` (appended as a new section the first time)."""
-    block = f"{BEGIN}\n{text}\n{END}"
-    current = docs.read_text() if docs.exists() else ""
-    if BEGIN in current and END in current:
-        current = re.sub(re.escape(BEGIN) + ".*?" + re.escape(END), lambda _: block, current, flags=re.S)
-    else:
-        current = current.rstrip("\n") + "\n\n## The asking agent: SCoA and its baselines (issue 16)\n\n" + block + "\n"
-    tmp = docs.with_name(docs.name + ".tmp")
-    tmp.write_text(current)
-    os.replace(tmp, docs)
+    doc_sections.write_section(docs, text, BEGIN, END, "## The asking agent: SCoA and its baselines (issue 16)")
 
 
 def main(argv: list[str] | None = None) -> str:
