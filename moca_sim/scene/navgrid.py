@@ -68,6 +68,20 @@ def _edge_distance(polygon, x: float, y: float) -> float:
     return best
 
 
+#: Within this of the agent's radius, a vectorised distance is not trusted to decide a cell: the exact scalar
+#: test decides, so the grid is the same to the last cell as one tested cell by cell.
+_UNSURE = 1e-7
+
+
+def _decided(distance: np.ndarray, radius: float, exact) -> np.ndarray:
+    """Whether each distance (vectorised, good to ~1e-15) is ``>= radius``; those within :data:`_UNSURE` of it are
+    settled by ``exact(k)``, the scalar distance of element ``k``."""
+    clear = distance >= radius
+    for k in np.flatnonzero(np.abs(distance - radius) < _UNSURE):
+        clear[k] = exact(k) >= radius
+    return clear
+
+
 def build_nav_grid(spec: SceneSpec, radius: float = AGENT_RADIUS, step: float = GRID_STEP) -> NavGrid:
     """Compute the grid of standable positions connected to the room's centre (a house's: to its first room's,
     through the door ways: see :func:`house_nav_grid`)."""
@@ -76,15 +90,23 @@ def build_nav_grid(spec: SceneSpec, radius: float = AGENT_RADIUS, step: float = 
     obstacles = floor_obstacles(spec)
     xs = [p[0] for p in spec.footprint]
     ys = [p[1] for p in spec.footprint]
-    free = set()
-    for i in range(int(np.ceil(min(xs) / step)), int(np.floor(max(xs) / step)) + 1):
-        for j in range(int(np.ceil(min(ys) / step)), int(np.floor(max(ys) / step)) + 1):
-            x, y = i * step, j * step
-            if not inside_polygon(spec.footprint, x, y, tol=0.0) or _edge_distance(spec.footprint, x, y) < radius:
-                continue
-            if any(r.distance_to_point(x, y) < radius for r in obstacles):
-                continue
-            free.add((i, j))
+    ii, jj = np.meshgrid(np.arange(int(np.ceil(min(xs) / step)), int(np.floor(max(xs) / step)) + 1),
+                         np.arange(int(np.ceil(min(ys) / step)), int(np.floor(max(ys) / step)) + 1), indexing="ij")
+    cells = np.stack([ii.ravel(), jj.ravel()], axis=1)
+    points = cells * step
+    corners = np.asarray(spec.footprint, dtype=float)
+    edges = np.stack([corners, np.roll(corners, -1, axis=0)], axis=1)
+    ok = _decided(_segment_distance(points, edges), radius, lambda k: _edge_distance(spec.footprint, *points[k]))
+    ok[ok] = [inside_polygon(spec.footprint, x, y, tol=0.0) for x, y in points[ok]]
+    if obstacles and ok.any():
+        boxes = np.array([(r.x0, r.y0, r.x1, r.y1) for r in obstacles], dtype=float)
+        keep = np.flatnonzero(ok)
+        px, py = points[keep, 0, None], points[keep, 1, None]
+        dx = np.maximum(np.maximum(boxes[None, :, 0] - px, 0.0), px - boxes[None, :, 2])
+        dy = np.maximum(np.maximum(boxes[None, :, 1] - py, 0.0), py - boxes[None, :, 3])
+        nearest = np.hypot(dx, dy).min(axis=1)
+        ok[keep] = _decided(nearest, radius, lambda k: min(r.distance_to_point(*points[keep[k]]) for r in obstacles))
+    free = {(int(i), int(j)) for i, j in cells[ok]}
     if not free:
         return NavGrid(step, ())
     cx, cy = (min(xs) + max(xs)) / 2, (min(ys) + max(ys)) / 2

@@ -44,3 +44,30 @@ def test_every_interactable_fixture_can_be_reached(room_type):
                 fx, fy = front_direction(f.yaw)
                 front = np.array([f.pos[0] + fx * f.size[1] / 2, f.pos[1] + fy * f.size[1] / 2])
                 assert np.linalg.norm(pts - front, axis=1).min() <= REACH, (spec.scene_id, f.object_id)
+
+
+def _standable_cell_by_cell(spec, step=0.25):
+    """The grid's definition tested one lattice point at a time with the scalar distances (what the vectorised
+    :func:`build_nav_grid` must reproduce to the last cell, those exactly at the agent's radius included)."""
+    from moca_sim.scene.navgrid import _edge_distance
+    from moca_sim.scene.spec import inside_polygon
+
+    xs, ys = [p[0] for p in spec.footprint], [p[1] for p in spec.footprint]
+    free = set()
+    for i in range(int(np.ceil(min(xs) / step)), int(np.floor(max(xs) / step)) + 1):
+        for j in range(int(np.ceil(min(ys) / step)), int(np.floor(max(ys) / step)) + 1):
+            x, y = i * step, j * step
+            if (inside_polygon(spec.footprint, x, y, tol=0.0) and _edge_distance(spec.footprint, x, y) >= AGENT_RADIUS
+                    and all(r.distance_to_point(x, y) >= AGENT_RADIUS for r in floor_obstacles(spec))):
+                free.add((i, j))
+    return free
+
+
+@pytest.mark.parametrize("room_type,seed", [("Kitchen", 0), ("LivingRoom", 3), ("Bedroom", 11), ("Bathroom", 5)])
+def test_grid_is_the_cell_by_cell_definition(room_type, seed):
+    spec = generate_scene(room_type, seed)
+    grid = build_nav_grid(spec)
+    free = _standable_cell_by_cell(spec)
+    assert set(grid.cells) <= free
+    outside = {(i + di, j + dj) for i, j in grid.cells for di, dj in ((1, 0), (-1, 0), (0, 1), (0, -1))}
+    assert not (outside - set(grid.cells)) & free  # nothing standable next to the grid is left out
