@@ -219,6 +219,16 @@ def cmd_perception_frames(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_render(args: argparse.Namespace) -> int:
+    from moca_sim.data.render import render_dataset
+
+    result = render_dataset(args.data, tuple(args.split), args.workers, args.depth, args.instance_masks,
+                            progress=not args.quiet)
+    print(f"{args.data}: {result['rendered']} trials rendered, {result['complete']} already complete, "
+          f"{len(result['failed'])} failed")
+    return 1 if result["failed"] else 0
+
+
 def cmd_replay(args: argparse.Namespace) -> int:
     from moca_sim.data.trajectory import replay_trial
 
@@ -411,6 +421,21 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="seed of every draw (default 0)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_perception_frames)
+
+    p = verbs.add_parser(
+        "render", help="render a dataset's frames again from its traj_data.json files, as ALFRED re-renders its images",
+        description="Replay every saved trial of a generated dataset from its traj_data.json (SceneSpec, start pose, "
+        "actions and masks) and write its frames, byte for byte those moca-sim generate wrote, where they are missing: "
+        "a dataset kept as its trajectories alone gets its frames back without planning again. Frames come at the "
+        "size the trajectories were recorded at. An interrupted run resumes where it stopped.")
+    p.add_argument("--data", required=True, help="a dataset folder (moca-sim generate's, its frames may be missing)")
+    p.add_argument("--split", nargs="*", default=[], choices=[s for s in SPLITS if not s.startswith("tests")],
+                   help="the splits (default: every split but the test splits, which have no frames)")
+    p.add_argument("--depth", action="store_true", help="also write depth_images/")
+    p.add_argument("--instance-masks", action="store_true", help="also write instance_masks/")
+    p.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_render)
 
     p = verbs.add_parser(
         "replay",
