@@ -16,6 +16,15 @@ so running this again after an interruption continues (finished steps are skippe
    interval, and beside the doc the training curves of the policies (``results_curves.png``) and of
    the mask generator (``results_maskgen_curve.png``) from their ``log.csv``.
 
+What the tables are written from is kept in git as the run's records (``--records``, default
+``results/alfred``; ``tools/run_records.py``): the evaluations' summaries and episodes, the trainings'
+metrics and logs, the minutes each step took, and the dataset as an archive of its trajectories. A
+fresh machine restores them first and runs only what the records lack: a step is done once its
+records are, and a step whose records are done is run again only when a later step needs its
+product (a checkpoint, the frames) and the machine lacks it. The reference checkpoints of
+``agents/reference`` (made by this tool's own commands, their manifest says which) stand in for
+the missing checkpoints of the steps that made them, so their rows are evaluated without training.
+
 Up to ``--jobs`` commands run at once, each on one thread (on 2 cores, two one-thread jobs beat one
 two-thread job: the models are small and their per-step overhead does not parallelise).
 
@@ -31,13 +40,18 @@ import argparse
 import json
 import os
 import shlex
+import shutil
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from moca_sim.eval.metrics import wilson_interval
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from run_records import DATASET_ARCHIVE, archive_dataset, check_settings, restore, save  # noqa: E402
+
+from moca_sim.eval.metrics import wilson_interval  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 SPLITS = ("valid_seen", "valid_unseen")
@@ -80,7 +94,8 @@ ROWS = (
 
 @dataclass
 class Job:
-    """A command, the jobs it waits for, and the file whose existence means it is done."""
+    """A command, the jobs it waits for, the file whose existence means it is done, what of it the records
+    keep and what later jobs use of it."""
 
     name: str
     argv: list[str]
@@ -88,6 +103,9 @@ class Job:
     after: tuple[str, ...] = ()
     threads: int = 1
     episodes: int | None = None  # an evaluation is done once its summary has this many episodes
+    records: tuple[Path, ...] = ()  # files and folders the records keep (none: a step made again on each machine)
+    product: Path | None = None  # what later jobs use (None: its done file)
+    then: Callable[[], None] | None = field(default=None, repr=False)  # run in this process once it is done
     process: subprocess.Popen | None = field(default=None, repr=False)
     started: float = 0.0
 
@@ -95,6 +113,25 @@ class Job:
         if not self.done.exists():
             return False
         return self.episodes is None or json.loads(self.done.read_text())["episodes"] >= self.episodes
+
+    def available(self) -> bool:
+        """Whether what later jobs use of this one is on this machine."""
+        return self.finished() and (self.product is None or self.product.exists())
+
+
+def to_run(jobs: list[Job]) -> list[Job]:
+    """The jobs to run: those with records not finished (the records lack them), and every job they wait for,
+    directly or not, whose product this machine lacks; in the order of ``jobs``. A job without records (frames,
+    features) runs only for another."""
+    by_name = {j.name: j for j in jobs}
+    needed: set[str] = set()
+    stack = [j for j in jobs if j.records and not j.finished()]
+    while stack:
+        job = stack.pop()
+        if job.name not in needed:
+            needed.add(job.name)
+            stack += [by_name[a] for a in job.after if not by_name[a].available()]
+    return [j for j in jobs if j.name in needed]
 
 
 def _cli(*args: str) -> list[str]:
@@ -127,6 +164,16 @@ def plan(args: argparse.Namespace) -> list[Job]:
             ),
             out / "logs" / "generate.done",
             threads=args.jobs,
+            records=(out / "logs" / "generate.done", out / DATASET_ARCHIVE),
+            product=data / "progress.jsonl",
+            then=lambda: archive_dataset(data, out / DATASET_ARCHIVE),
+        ),
+        Job(  # the frames, again, where the dataset came from its archive (trials already drawn are skipped)
+            "render",
+            _cli("render", "--data", str(data), "--instance-masks", "--workers", str(args.jobs), "--quiet"),
+            out / "logs" / "render.done",
+            ("generate",),
+            threads=args.jobs,
         ),
         Job(
             "perception",
@@ -140,14 +187,16 @@ def plan(args: argparse.Namespace) -> list[Job]:
             "maskgen",
             _cli("train", "maskgen", "--data", str(data), "--out", str(maskgen.parent), "--config", "cpu", "--quiet"),
             maskgen.parent / "metrics.json",
-            ("perception",),
+            ("perception", "render"),
             threads=args.jobs,
+            records=_training_records(maskgen.parent),
+            product=maskgen,
         ),
         Job(
             "features",
             _cli("features", "--data", str(data), "--maskgen", str(maskgen), "--quiet"),
             out / "logs" / "features.done",
-            ("maskgen",),
+            ("maskgen", "render"),
             threads=args.jobs,
         ),
     ]
@@ -172,6 +221,8 @@ def plan(args: argparse.Namespace) -> list[Job]:
                     ),
                     out / "runs" / row.run / "metrics.json",
                     ("features",),
+                    records=_training_records(out / "runs" / row.run),
+                    product=out / "runs" / row.run / "checkpoint.pt",
                 )
             )
     for row in ROWS:
@@ -186,7 +237,7 @@ def plan(args: argparse.Namespace) -> list[Job]:
                 argv[-1:-1] = ["--checkpoint", str(maskgen)]
                 after = ("maskgen",)
             jobs.append(Job(f"eval:{_slug(row.label)}:{split}", argv, eval_dir(out, row, split) / "summary.json", after,
-                            episodes=args.episodes))
+                            episodes=args.episodes, records=_eval_records(eval_dir(out, row, split))))
     for row in ROWS:  # where the two agents part: ALFRED's subgoal evaluation (the expert up to each subgoal)
         if row.label in SUBGOAL_ROWS:
             for split in SPLITS:
@@ -194,10 +245,40 @@ def plan(args: argparse.Namespace) -> list[Job]:
                 argv = _cli("eval", "--agent", row.agent, "--data", str(data), "--split", split, "--out", str(folder),
                             "--max-episodes", str(args.subgoal_trials), "--subgoals", "--checkpoint",
                             str(out / "runs" / row.run / "checkpoint.pt"), "--quiet")
-                jobs.append(
-                    Job(f"subgoals:{_slug(row.label)}:{split}", argv, folder / "summary.json", (f"train:{row.run}",))
-                )
+                jobs.append(Job(f"subgoals:{_slug(row.label)}:{split}", argv, folder / "summary.json",
+                                (f"train:{row.run}",), records=_eval_records(folder)))
     return jobs
+
+
+def _training_records(run: Path) -> tuple[Path, ...]:
+    return run / "metrics.json", run / "log.csv", run / "tensorboard"
+
+
+def _eval_records(folder: Path) -> tuple[Path, ...]:
+    return folder / "summary.json", folder / "episodes.jsonl"
+
+
+#: The jobs whose checkpoints ``agents/reference`` holds, by the manifest's ``kind``.
+REFERENCE_JOBS = {"maskgen": "maskgen", "moca": "train:moca", "seq2seq": "train:seq2seq"}
+
+
+def displayed(job: Job) -> str:
+    """A job's command as the table (and a reference's manifest) shows it: ``moca-sim …``."""
+    return shlex.join([Path(job.argv[0]).name, *job.argv[1:]])
+
+
+def install_references(jobs: list[Job], reference: Path = ROOT / "agents" / "reference") -> list[str]:
+    """Copy each reference checkpoint whose manifest command is its job's to that job's missing product; the
+    jobs given one. Such a job then only evaluates (its run is complete), and its rows need no training."""
+    manifest = json.loads((reference / "manifest.json").read_text()) if (reference / "manifest.json").exists() else {}
+    by_name, installed = {j.name: j for j in jobs}, []
+    for file, entry in manifest.items():
+        job = by_name.get(REFERENCE_JOBS.get(entry["kind"], ""))
+        if job is not None and displayed(job) == entry["command"] and not job.product.exists():
+            job.product.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(reference / file, job.product)
+            installed.append(job.name)
+    return installed
 
 
 def _slug(label: str) -> str:
@@ -208,11 +289,12 @@ def eval_dir(out: Path, row: Row, split: str) -> Path:
     return out / "eval" / _slug(row.label) / split
 
 
-def run(jobs: list[Job], parallel: int, logs: Path) -> None:
-    """Run the jobs not yet done, ``parallel`` at a time, each when the jobs it waits for are done."""
+def run(jobs: list[Job], parallel: int, logs: Path, out: Path, records: Path | None = None) -> None:
+    """Run the jobs :func:`to_run` picks, ``parallel`` at a time, each when the jobs it waits for are done,
+    saving each one's records into ``records`` (and the minutes of every step) as it finishes."""
     logs.mkdir(parents=True, exist_ok=True)
-    pending = [j for j in jobs if not j.finished()]
-    done = {j.name for j in jobs if j.finished()}
+    pending = to_run(jobs)
+    done = {j.name for j in jobs if j not in pending}
     running: list[Job] = []
     print(f"{len(done)} of {len(jobs)} steps already done; {len(pending)} to run", flush=True)
     while pending or running:
@@ -240,8 +322,12 @@ def run(jobs: list[Job], parallel: int, logs: Path) -> None:
                 )
             if job.done.suffix == ".done":
                 job.done.write_text("")
+            if job.then is not None:
+                job.then()
             done.add(job.name)
             _record_time(logs / "minutes.json", job.name, minutes)
+            if records is not None:
+                save(out, records, (*job.records, logs / "minutes.json"))
             print(f"[{time.strftime('%H:%M:%S')}] done  {job.name} in {minutes:.1f} min", flush=True)
 
 
@@ -252,7 +338,11 @@ def _record_time(path: Path, name: str, minutes: float) -> None:
 
 
 def _training_minutes(run: Path) -> str:
-    """A training run's time in minutes over all its sessions: the ``seconds`` of its ``log.csv``'s last row."""
+    """A training run's time in minutes over all its sessions: its metrics' ``train_seconds``, else the
+    ``seconds`` of its ``log.csv``'s last row."""
+    metrics = json.loads((run / "metrics.json").read_text()) if (run / "metrics.json").exists() else {}
+    if "train_seconds" in metrics:
+        return f"{metrics['train_seconds'] / 60:.1f}"
     log = run / "log.csv"
     rows = log.read_text().splitlines() if log.exists() else []
     if len(rows) < 2:
@@ -479,9 +569,8 @@ def table(args: argparse.Namespace, jobs: list[Job], pictures: Path | None = Non
     lines += ["", "## Commands", "", "Each step, in order (`python tools/results.py` runs them, two at a time), with "
               "the wall-clock minutes of the run that finished it (a step resumed across sessions: its last part):", ""]
     for job in jobs:
-        argv = [Path(job.argv[0]).name, *job.argv[1:]]
         took = f" ({minutes[job.name]} min)" if job.name in minutes else ""
-        lines.append(f"- `{shlex.join(argv)}`{took}")
+        lines.append(f"- `{displayed(job)}`{took}")
     return "\n".join(lines) + "\n"
 
 
@@ -499,12 +588,20 @@ def write_doc(path: Path, tables: str) -> None:
     path.write_text(f"{head}{BEGIN}\n{tables}{END}{tail}")
 
 
+def settings(args: argparse.Namespace) -> dict:
+    """The options that decide what the records hold: runs with other values cannot share them."""
+    return {"train": args.train, "valid": args.valid, "size": args.size, "per_trial": args.per_trial}
+
+
 def parser() -> argparse.ArgumentParser:
     """The command line of this tool."""
     p = argparse.ArgumentParser(
         description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter
     )
     p.add_argument("--out", default="out/results", help="where every run goes (default out/results)")
+    p.add_argument("--records", default="results/alfred",
+                   help="the run's records, kept in git: restored into --out first, each step's added as it "
+                        "finishes (default results/alfred; '' for none)")
     p.add_argument("--train", type=int, default=1500, help="train trials (default 1500)")
     p.add_argument("--valid", type=int, default=100, help="valid_seen and valid_unseen trials each (default 100)")
     p.add_argument("--size", type=int, default=128, help="frame size (default 128)")
@@ -516,20 +613,30 @@ def parser() -> argparse.ArgumentParser:
                    help="trials per split whose every subgoal is evaluated, for Seq2Seq and MOCA (default 12)")
     p.add_argument("--jobs", type=int, default=2, help="commands at once (default 2, one per core)")
     p.add_argument("--doc", default="docs/results.md", help="the table to write (default docs/results.md)")
-    p.add_argument("--dry-run", action="store_true", help="print the commands and exit")
+    p.add_argument("--dry-run", action="store_true",
+                   help="print the commands, each marked done or to do by what --out holds now, and exit")
     p.add_argument("--table-only", action="store_true", help="write the table from the runs done so far, run nothing")
     return p
 
 
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
+    out, records = Path(args.out), Path(args.records) if args.records else None
     jobs = plan(args)
-    if args.dry_run:
+    if args.dry_run:  # writes nothing: what --out holds now decides what is done
+        chosen = to_run(jobs)
         for job in jobs:
-            print(("done  " if job.finished() else "to do ") + shlex.join(job.argv))
+            print(("to do " if job in chosen else "done  ") + shlex.join(job.argv))
         return 0
+    if records is not None:
+        check_settings(records, settings(args))
+        restored = restore(out, records)
+        if restored:
+            print(f"restored {len(restored)} recorded files from {records} into {out}")
     if not args.table_only:
-        run(jobs, args.jobs, Path(args.out) / "logs")
+        for name in install_references(jobs):
+            print(f"{name}: the reference checkpoint of agents/reference stands in for its training")
+        run(jobs, args.jobs, out / "logs", out, records)
     write_doc(Path(args.doc), table(args, jobs, Path(args.doc).parent))
     print(f"wrote {args.doc}")
     return 0

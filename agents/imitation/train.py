@@ -162,6 +162,12 @@ def cache_policy_features(data_root: str | Path, maskgen: str | Path, splits: tu
     return out
 
 
+def same_maskgen(a: dict, b: dict) -> bool:
+    """Whether two mask generator checkpoints are the same training run's same state (its step, time and last
+    loss), wherever each lies and in whichever precision: a float16 reference of a run counts as that run."""
+    return all(a.get(k) == b.get(k) for k in ("step", "seconds", "loss"))
+
+
 @torch.no_grad()
 def _validate(model: torch.nn.Module, loader: DataLoader) -> dict:
     """Teacher-forced mean total loss per batch and action accuracy at the real steps."""
@@ -220,13 +226,14 @@ def train_policy(kind: str, data_root: str | Path, maskgen: str | Path, out_dir:
             ):
                 raise InvalidValueError(f"{ckpt_path} was trained with {field}={previous['config'][field]!r}, not "
                                         f"{getattr(config, field)!r}; use the same settings or another --out")
-        if previous["features"] != str(features):
+        if not same_maskgen(previous["maskgen"], maskgen_ckpt):
             raise InvalidValueError(
-                f"{ckpt_path} was trained on the features in {previous['features']}, not {features}; "
-                "use the same mask generator or another --out"
+                f"{ckpt_path} was trained on the features of another mask generator than {maskgen} (one at step "
+                f"{previous['maskgen'].get('step')}, not {maskgen_ckpt.get('step')}); use that one or another --out"
             )
         model.load_state_dict(previous["model"])
-        optimizer.load_state_dict(previous["optimizer"])
+        if previous.get("optimizer") is not None:  # a reference checkpoint has none: Adam starts afresh
+            optimizer.load_state_dict(previous["optimizer"])
         state = {k: previous[k] for k in state}
     masks = config.mask_size if needs_masks(model) else None
 

@@ -206,7 +206,8 @@ def train_maskgen(data_root: str | Path, out_dir: str | Path, config: MaskgenCon
                 raise InvalidValueError(f"{ckpt_path} was trained with {field}={ckpt['config'][field]}, not "
                                         f"{getattr(config, field)}; use that or another out_dir")
         model.load_state_dict(ckpt["model"])
-        optimizer.load_state_dict(ckpt["optimizer"])
+        if ckpt.get("optimizer") is not None:  # a reference checkpoint has none: Adam starts afresh
+            optimizer.load_state_dict(ckpt["optimizer"])
         state = {k: ckpt[k] for k in state}
 
     def save() -> None:
@@ -262,7 +263,8 @@ def train_maskgen(data_root: str | Path, out_dir: str | Path, config: MaskgenCon
                 state["epoch"] += 1
                 state["batch"] = 0
             save()
-    metrics = {"step": state["step"], "epoch": state["epoch"], "loss": state["loss"]}
+    metrics = {"step": state["step"], "epoch": state["epoch"], "loss": state["loss"],
+               "train_seconds": round(state["seconds"], 1)}
     for split in config.eval_splits:
         if (Path(data_root) / split).is_dir():
             metrics[split] = evaluate_masks(model, data_root, split, config.eval_max_frames)

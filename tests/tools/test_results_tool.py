@@ -44,7 +44,7 @@ def test_plan_has_every_row_trained_once_and_evaluated_on_both_splits(results, t
     assert len(perception_ceiling) == 2
     assert all(j.after == ("maskgen",) and j.argv[j.argv.index("--checkpoint") + 1] == checkpoint
                for j in perception_ceiling)
-    assert maskgen.after == ("perception",)  # it trains on the perception frames too
+    assert maskgen.after == ("perception", "render")  # it trains on the perception frames too
     names = [j.name for j in jobs]
     for job in jobs:  # every job comes after what it waits for
         assert all(names.index(a) < names.index(job.name) for a in job.after)
@@ -125,7 +125,7 @@ def test_dry_run_and_table_only(results, tmp_path, capsys):
     assert not doc.exists() and not out.exists()
     _fake_runs(results, out)
     doc.parent.mkdir()
-    assert results.main(["--table-only", "--out", str(out), "--doc", str(doc)]) == 0
+    assert results.main(["--table-only", "--out", str(out), "--doc", str(doc), "--records", ""]) == 0
     assert "50.0 [40.4, 59.6]" in doc.read_text() and (doc.parent / "results_curves.png").exists()
 
 
@@ -139,3 +139,44 @@ def test_the_mask_generator_is_broken_down_by_size_and_class(results):
     assert "| Apple | 0.50 / 0.25 (40) |" in lines
     assert not any(line.startswith("| Fridge") for line in lines)  # too few instances to say anything
     assert results.maskgen_breakdown({"valid_seen": {"semantic_miou": 0.1}}) == []  # an older metrics.json
+
+
+def test_only_steps_missing_from_the_records_run_and_what_they_need(results, tmp_path):
+    jobs = results.plan(_args(tmp_path))
+    by_name = {j.name: j for j in jobs}
+    assert {j.name for j in results.to_run(jobs)} == set(by_name)  # nothing done: everything runs
+    for job in jobs:  # the records of every step restored, no product on this machine
+        if job.records:
+            job.done.parent.mkdir(parents=True, exist_ok=True)
+            job.done.write_text(json.dumps({"episodes": 3}))
+    assert results.to_run(jobs) == []  # the table can be written, nothing needs running
+    moca_seen = by_name["eval:moca:valid_seen"]
+    moca_seen.done.unlink()  # one evaluation is not recorded: it runs, with what it waits for
+    assert [j.name for j in results.to_run(jobs)] == ["generate", "render", "perception", "maskgen", "features",
+                                                      "train:moca", "eval:moca:valid_seen"]
+    by_name["train:moca"].product.write_bytes(b"a checkpoint")  # a checkpoint at hand: no training, no dataset
+    (tmp_path / "data").mkdir()
+    by_name["generate"].product.write_text("")
+    assert [j.name for j in results.to_run(jobs)] == ["eval:moca:valid_seen"]
+
+
+def test_reference_checkpoints_stand_in_for_the_trainings_that_made_them(results, tmp_path):
+    jobs = results.plan(_args(tmp_path / "out"))
+    train = next(j for j in jobs if j.name == "train:moca")
+    reference = tmp_path / "reference"
+    reference.mkdir()
+    (reference / "moca.pt").write_bytes(b"weights")
+    (reference / "seq2seq.pt").write_bytes(b"other weights")
+    manifest = {"moca.pt": {"kind": "moca", "command": results.displayed(train)},
+                "seq2seq.pt": {"kind": "seq2seq", "command": "moca-sim train seq2seq --data elsewhere"}}
+    (reference / "manifest.json").write_text(json.dumps(manifest))
+    assert results.install_references(jobs, reference) == ["train:moca"]  # another command's: not installed
+    assert train.product.read_bytes() == b"weights"
+    assert results.install_references(jobs, reference) == []  # a checkpoint already there is kept
+
+
+def test_the_repository_references_match_the_default_commands(results):
+    jobs = results.plan(results.parser().parse_args([]))
+    manifest = json.loads((ROOT / "agents" / "reference" / "manifest.json").read_text())
+    commands = {results.displayed(j) for j in jobs}
+    assert all(entry["command"] in commands for entry in manifest.values())

@@ -4,6 +4,7 @@ them through the evaluation harness, and refuse wrong checkpoints and incomplete
 import csv
 import json
 import math
+import shutil
 from dataclasses import replace
 
 import pytest
@@ -52,6 +53,24 @@ def test_resumed_training_equals_uninterrupted(tiny_data, tiny_maskgen, moca_run
     assert _losses(tmp_path) == _losses(straight)
     with pytest.raises(InvalidValueError, match="hidden=128"):  # other settings into the same run are refused
         train_policy("moca", tiny_data, tiny_maskgen, tmp_path, replace(TINY, hidden=64), progress=False)
+
+
+def test_a_run_resumes_with_its_mask_generator_wherever_it_lies(tiny_data, tiny_maskgen, moca_run, tmp_path):
+    out, metrics = moca_run
+    run, moved = tmp_path / "run", tmp_path / "elsewhere" / "maskgen.pt"
+    shutil.copytree(out, run)
+    moved.parent.mkdir()
+    shutil.copy(tiny_maskgen, moved)
+    again = train_policy("moca", tiny_data, moved, run, TINY, progress=False)  # finished: it only validates again
+    assert again["step"] == metrics["step"] and again["valid_loss"] == pytest.approx(metrics["valid_loss"])
+    other = torch.load(moved, weights_only=False)
+    other["step"] += 1
+    torch.save(other, tmp_path / "other.pt")
+    with pytest.raises(InvalidValueError, match="another mask generator"):
+        train_policy("moca", tiny_data, tmp_path / "other.pt", run, TINY, progress=False)
+    reference = torch.load(run / "checkpoint.pt", weights_only=False) | {"optimizer": None}  # as exported
+    torch.save(reference, run / "checkpoint.pt")
+    assert train_policy("moca", tiny_data, moved, run, replace(TINY, max_steps=3), progress=False)["step"] == 3
 
 
 @pytest.mark.parametrize("kind, ablation", [("seq2seq", None), ("moca", "no-object-centric"), ("moca", "no-decoupling"),

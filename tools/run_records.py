@@ -1,0 +1,101 @@
+"""The records of a results run: the small files its tables are written from, kept in git.
+
+A results tool (``tools/results.py``) writes everything into its ``--out`` folder: the dataset, its
+frames and features, checkpoints, evaluations. Most of that is large and can be made again from
+something small; all of it is lost with the machine it was made on. The records (``--records``,
+``results/alfred``) keep the small part, at the same paths relative to ``--out``: each evaluation's
+``summary.json`` and ``episodes.jsonl``, each training's ``metrics.json``, ``log.csv`` and TensorBoard
+events, the minutes each step took, and the dataset as one archive (:data:`DATASET_ARCHIVE`) of its
+``traj_data.json`` files and generation records, without frames (``moca-sim render`` draws them again,
+byte for byte). :func:`restore` puts the recorded files back into a fresh ``--out``; :func:`save` adds a
+finished step's files; :func:`check_settings` refuses records made with other settings.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import shutil
+import tarfile
+from pathlib import Path
+
+#: The dataset's archive, relative to ``--out`` and to the records.
+DATASET_ARCHIVE = "data.tar.xz"
+#: The settings file of the records: the options that decide what every recorded file holds.
+SETTINGS = "settings.json"
+
+
+def check_settings(records: Path, settings: dict) -> None:
+    """Write ``settings`` into fresh ``records``, or raise SystemExit if the records were made with others."""
+    path = records / SETTINGS
+    if path.exists():
+        recorded = json.loads(path.read_text())
+        differ = {k: (recorded.get(k), v) for k, v in settings.items() if recorded.get(k) != v}
+        if differ:
+            listed = ", ".join(f"{k}: recorded {a!r}, asked {b!r}" for k, (a, b) in sorted(differ.items()))
+            raise SystemExit(f"the records in {records} were made with other settings ({listed}); use those "
+                             "settings, or give another --records folder")
+        return
+    records.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(settings, indent=1, sort_keys=True) + "\n")
+
+
+def _files(folder: Path) -> list[Path]:
+    return sorted(p for p in folder.rglob("*") if p.is_file())
+
+
+def restore(out: Path, records: Path) -> list[Path]:
+    """Copy every recorded file that ``out`` lacks into it and unpack the dataset's archive if ``out`` has no
+    dataset; the files restored (relative to ``out``)."""
+    restored = []
+    for source in _files(records) if records.is_dir() else []:
+        rel = source.relative_to(records)
+        if rel.name == SETTINGS and len(rel.parts) == 1:
+            continue
+        target = out / rel
+        if rel.as_posix() == DATASET_ARCHIVE:
+            if not (out / "data" / "progress.jsonl").exists():
+                unpack_dataset(source, out / "data")
+                restored.append(Path("data"))
+        elif not target.exists():
+            target.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(source, target)
+            restored.append(rel)
+    return restored
+
+
+def save(out: Path, records: Path, paths: tuple[Path, ...]) -> None:
+    """Copy ``paths`` (files or folders under ``out``; those missing are skipped) into ``records``."""
+    for path in paths:
+        for source in _files(path) if path.is_dir() else [path] if path.is_file() else []:
+            target = records / source.relative_to(out)
+            target.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(source, target)
+
+
+def _dataset_members(data: Path) -> list[Path]:
+    """What the archive keeps of a dataset: its top-level files and each trial's ``traj_data.json``."""
+    return sorted([p for p in data.iterdir() if p.is_file()] + list(data.glob("*/*/*/traj_data.json")))
+
+
+def archive_dataset(data: Path, archive: Path) -> int:
+    """Write ``data``'s trajectories and generation records into ``archive`` (tar.xz; the same files always
+    give the same bytes: sorted, no times or owners); how many files it holds."""
+    members = _dataset_members(data)
+    archive.parent.mkdir(parents=True, exist_ok=True)
+    partial = archive.with_name(archive.name + ".partial")
+    with tarfile.open(partial, "w:xz", preset=9) as tar:
+        for path in members:
+            payload = path.read_bytes()
+            info = tarfile.TarInfo(path.relative_to(data).as_posix())
+            info.size, info.mode = len(payload), 0o644
+            tar.addfile(info, io.BytesIO(payload))
+    partial.replace(archive)
+    return len(members)
+
+
+def unpack_dataset(archive: Path, data: Path) -> None:
+    """Unpack an :func:`archive_dataset` archive into ``data`` (a dataset without frames)."""
+    data.mkdir(parents=True, exist_ok=True)
+    with tarfile.open(archive, "r:xz") as tar:
+        tar.extractall(data, filter="data")
