@@ -258,10 +258,6 @@ def _eval_records(folder: Path) -> tuple[Path, ...]:
     return folder / "summary.json", folder / "episodes.jsonl"
 
 
-#: The jobs whose checkpoints ``agents/reference`` holds, by the manifest's ``kind``.
-REFERENCE_JOBS = {"maskgen": "maskgen", "moca": "train:moca", "seq2seq": "train:seq2seq"}
-
-
 def displayed(job: Job) -> str:
     """A job's command as the table (and a reference's manifest) shows it: ``moca-sim …``."""
     return shlex.join([Path(job.argv[0]).name, *job.argv[1:]])
@@ -271,10 +267,10 @@ def install_references(jobs: list[Job], reference: Path = ROOT / "agents" / "ref
     """Copy each reference checkpoint whose manifest command is its job's to that job's missing product; the
     jobs given one. Such a job then only evaluates (its run is complete), and its rows need no training."""
     manifest = json.loads((reference / "manifest.json").read_text()) if (reference / "manifest.json").exists() else {}
-    by_name, installed = {j.name: j for j in jobs}, []
+    by_command, installed = {displayed(j): j for j in jobs if j.product is not None}, []
     for file, entry in manifest.items():
-        job = by_name.get(REFERENCE_JOBS.get(entry["kind"], ""))
-        if job is not None and displayed(job) == entry["command"] and not job.product.exists():
+        job = by_command.get(entry["command"])
+        if job is not None and not job.product.exists():
             job.product.parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(reference / file, job.product)
             installed.append(job.name)
