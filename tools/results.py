@@ -37,6 +37,7 @@ from __future__ import annotations
 import moca_sim  # noqa: F401  (sets up rendering before anything imports MuJoCo)
 
 import argparse
+import hashlib
 import json
 import os
 import shlex
@@ -265,14 +266,18 @@ def displayed(job: Job) -> str:
 
 def install_references(jobs: list[Job], reference: Path = ROOT / "agents" / "reference") -> list[str]:
     """Copy each reference checkpoint whose manifest command is its job's to that job's missing product; the
-    jobs given one. Such a job then only evaluates (its run is complete), and its rows need no training."""
+    jobs whose product is now a reference (copied now or before). Such a job only evaluates (its run is
+    complete), and the jobs waiting for it need not wait: its product is final."""
     manifest = json.loads((reference / "manifest.json").read_text()) if (reference / "manifest.json").exists() else {}
     by_command, installed = {displayed(j): j for j in jobs if j.product is not None}, []
     for file, entry in manifest.items():
         job = by_command.get(entry["command"])
-        if job is not None and not job.product.exists():
+        if job is None:
+            continue
+        if not job.product.exists():
             job.product.parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(reference / file, job.product)
+        if hashlib.sha256(job.product.read_bytes()).hexdigest() == entry["sha256"]:
             installed.append(job.name)
     return installed
 
@@ -285,16 +290,18 @@ def eval_dir(out: Path, row: Row, split: str) -> Path:
     return out / "eval" / _slug(row.label) / split
 
 
-def run(jobs: list[Job], parallel: int, logs: Path, out: Path, records: Path | None = None) -> None:
-    """Run the jobs :func:`to_run` picks, ``parallel`` at a time, each when the jobs it waits for are done,
-    saving each one's records into ``records`` (and the minutes of every step) as it finishes."""
+def run(jobs: list[Job], parallel: int, logs: Path, out: Path, records: Path | None = None,
+        final: frozenset[str] = frozenset()) -> None:
+    """Run the jobs :func:`to_run` picks, ``parallel`` at a time, each when the jobs it waits for are done
+    (or are in ``final``: their product is already what they will leave), saving each one's records into
+    ``records`` (and the minutes of every step) as it finishes."""
     logs.mkdir(parents=True, exist_ok=True)
     pending = to_run(jobs)
     done = {j.name for j in jobs if j not in pending}
     running: list[Job] = []
     print(f"{len(done)} of {len(jobs)} steps already done; {len(pending)} to run", flush=True)
     while pending or running:
-        ready = [j for j in pending if all(a in done for a in j.after)]
+        ready = [j for j in pending if all(a in done or a in final for a in j.after)]
         for job in sorted(ready, key=lambda j: not j.name.startswith("eval:")):  # finish rows before training more
             if sum(j.threads for j in running) + job.threads > max(parallel, job.threads):
                 break
@@ -630,9 +637,10 @@ def main(argv: list[str] | None = None) -> int:
         if restored:
             print(f"restored {len(restored)} recorded files from {records} into {out}")
     if not args.table_only:
-        for name in install_references(jobs):
+        final = install_references(jobs)
+        for name in final:
             print(f"{name}: the reference checkpoint of agents/reference stands in for its training")
-        run(jobs, args.jobs, out / "logs", out, records)
+        run(jobs, args.jobs, out / "logs", out, records, frozenset(final))
     write_doc(Path(args.doc), table(args, jobs, Path(args.doc).parent))
     print(f"wrote {args.doc}")
     return 0

@@ -2,6 +2,7 @@
 hand-written text of the document around the tables it writes."""
 
 import argparse
+import hashlib
 import importlib.util
 import json
 import sys
@@ -169,10 +170,13 @@ def test_reference_checkpoints_stand_in_for_the_trainings_that_made_them(results
     (reference / "seq2seq.pt").write_bytes(b"other weights")
     manifest = {"moca.pt": {"kind": "moca", "command": results.displayed(train)},
                 "seq2seq.pt": {"kind": "seq2seq", "command": "moca-sim train seq2seq --data elsewhere"}}
+    manifest["moca.pt"]["sha256"] = hashlib.sha256(b"weights").hexdigest()
     (reference / "manifest.json").write_text(json.dumps(manifest))
     assert results.install_references(jobs, reference) == ["train:moca"]  # another command's: not installed
     assert train.product.read_bytes() == b"weights"
-    assert results.install_references(jobs, reference) == []  # a checkpoint already there is kept
+    assert results.install_references(jobs, reference) == ["train:moca"]  # still the reference
+    train.product.write_bytes(b"trained further")
+    assert results.install_references(jobs, reference) == []  # a checkpoint of its own is kept, and not final
 
 
 def test_the_repository_references_match_the_default_commands(results):
