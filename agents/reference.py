@@ -1,11 +1,11 @@
-"""Reference checkpoints: the trained mask generator, MOCA and Seq2Seq of ``docs/results.md`` (and its
-trained ablations), committed with the code so that a user evaluates them without training anything.
+"""Reference checkpoints: the trained mask generator, MOCA and Seq2Seq of ``docs/results.md``,
+committed with the code so that a user evaluates them without training anything.
 
-They live in ``agents/reference/<kind>.pt`` (an ablation's in ``<its run>.pt``), their weights in
-float16 (half the size; they load into the float32 models as they are), without optimiser state,
-beside ``manifest.json``, which gives each file's sha256, size and the command that trained it.
-Anywhere a checkpoint path is read (:func:`agents.runs.read_checkpoint`), the name :data:`REFERENCE`
-stands for the reference checkpoint of the kind asked for::
+They live in ``agents/reference/<kind>.pt``, their weights in float16 (half the size; they load into
+the float32 models as they are), without optimiser state, beside ``manifest.json``, which gives
+each file's sha256, size and the command that trained it. Anywhere a checkpoint path is read
+(:func:`agents.runs.read_checkpoint`), the name :data:`REFERENCE` stands for the reference checkpoint
+of the kind asked for::
 
     moca-sim eval --agent moca --checkpoint reference --data <dataset> --split valid_unseen
 
@@ -53,10 +53,9 @@ def _half(value):
     return value
 
 
-def export_reference(checkpoint: str | Path, command: str, folder: Path | None = None, name: str | None = None) -> Path:
-    """Write ``checkpoint`` (a finished run's) as the reference of its kind, or with ``name`` as another
-    checkpoint of it (an ablation's, which ``reference`` does not name): float16 weights, no optimiser
-    state (nor its embedded mask generator's), and its entry in the manifest; its path."""
+def export_reference(checkpoint: str | Path, command: str, folder: Path | None = None) -> Path:
+    """Write ``checkpoint`` (a finished run's) as the reference of its kind: float16 weights, no
+    optimiser state (nor its embedded mask generator's), and its entry in the manifest; its path."""
     folder = FOLDER if folder is None else folder
     ckpt = torch.load(checkpoint, map_location="cpu", weights_only=True)
     kind = ckpt.get("kind") if isinstance(ckpt, dict) else None
@@ -66,7 +65,7 @@ def export_reference(checkpoint: str | Path, command: str, folder: Path | None =
     if "maskgen" in ckpt:
         ckpt["maskgen"] = {k: v for k, v in ckpt["maskgen"].items() if k != "optimizer"}
     folder.mkdir(parents=True, exist_ok=True)
-    path = folder / f"{name or kind}.pt"
+    path = folder / f"{kind}.pt"
     torch.save(_half(ckpt), path)
     manifest_path = folder / MANIFEST
     manifest = json.loads(manifest_path.read_text()) if manifest_path.exists() else {}

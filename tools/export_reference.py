@@ -1,7 +1,6 @@
 """Export the mask generator, MOCA and Seq2Seq that ``tools/results.py`` trained as the reference
 checkpoints (``agents/reference/``: float16, with their sha256 and the command that made each in
-``manifest.json``), loadable as ``--checkpoint reference``, and MOCA's trained ablations beside them (so
-that ``tools/results.py`` on another machine evaluates them without training them again).
+``manifest.json``), loadable as ``--checkpoint reference``.
 
     python tools/export_reference.py                     # from out/results, after tools/results.py
     python tools/export_reference.py --results DIR       # another results folder
@@ -12,15 +11,16 @@ from __future__ import annotations
 import moca_sim  # noqa: F401  (sets up rendering before anything imports MuJoCo)
 
 import argparse
+import shlex
 import sys
 from pathlib import Path
 
-from results import displayed, plan
 from results import parser as results_parser
+from results import plan
 
 from agents.reference import FOLDER, export_reference
 
-#: The results.py jobs whose checkpoints become the references (each must have finished).
+#: The results.py jobs whose checkpoints become the references.
 JOBS = ("maskgen", "train:moca", "train:seq2seq")
 
 
@@ -30,17 +30,14 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--folder", default=str(FOLDER), help=f"where the references go (default {FOLDER})")
     args = p.parse_args(argv)
     jobs = {j.name: j for j in plan(results_parser().parse_args(["--out", args.results]))}
-    ablations = [n for n in jobs if n.startswith("train:moca_")]  # exported once they have finished
-    for name in (*JOBS, *ablations):
+    for name in JOBS:
         job = jobs[name]
-        if not job.finished() or not job.product.is_file():
-            if name in ablations:
-                print(f"{name}: not finished in {args.results}, not exported")
-                continue
+        checkpoint = job.done.parent / "checkpoint.pt"
+        if not job.finished() or not checkpoint.is_file():
             raise SystemExit(f"{name} has not finished in {args.results} (no {job.done}); run tools/results.py first")
-        path = export_reference(job.product, displayed(job), Path(args.folder),
-                                name[len("train:"):] if name in ablations else None)
-        print(f"{name}: {job.product} -> {path} ({path.stat().st_size / 1e6:.1f} MB)")
+        command = shlex.join([Path(job.argv[0]).name, *job.argv[1:]])
+        path = export_reference(checkpoint, command, Path(args.folder))
+        print(f"{name}: {checkpoint} -> {path} ({path.stat().st_size / 1e6:.1f} MB)")
     return 0
 
 

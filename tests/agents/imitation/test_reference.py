@@ -43,17 +43,6 @@ def test_export_halves_the_weights_and_records_hash_and_command(trained, tiny_ma
     assert manifest["moca.pt"]["command"] == "moca-sim train moca --data d"
 
 
-def test_an_ablation_is_exported_beside_the_reference_of_its_kind(trained, folder):
-    main_path = reference.export_reference(trained, "moca-sim train moca --data d", folder)
-    ablation = reference.export_reference(trained, "moca-sim train moca --ablation no-colour-swap", folder,
-                                          "moca_no_colour_swap")
-    assert ablation == folder / "moca_no_colour_swap.pt" and main_path.exists()
-    manifest = json.loads((folder / "manifest.json").read_text())
-    assert manifest["moca_no_colour_swap.pt"]["command"].endswith("no-colour-swap")
-    assert manifest["moca.pt"]["command"] == "moca-sim train moca --data d"  # the reference is still MOCA's
-    assert reference.reference_path(("moca",), folder) == main_path
-
-
 def test_reference_loads_by_name_and_acts_like_the_run(trained, tiny_maskgen, folder):
     reference.export_reference(trained, "cmd", folder)
     reference.export_reference(tiny_maskgen, "cmd", folder)
@@ -91,7 +80,7 @@ def test_the_committed_references_match_their_manifest_and_load():
     """agents/reference/ as committed (tools/export_reference.py after tools/results.py): each file is the one
     its manifest hashes, and each loads by the name ``reference`` as its kind."""
     manifest = json.loads((reference.FOLDER / "manifest.json").read_text())
-    assert {"maskgen.pt", "moca.pt", "seq2seq.pt"} <= set(manifest)
+    assert set(manifest) == {"maskgen.pt", "moca.pt", "seq2seq.pt"}
     for name, entry in manifest.items():
         data = (reference.FOLDER / name).read_bytes()
         assert len(data) == entry["bytes"] and hashlib.sha256(data).hexdigest() == entry["sha256"], name
