@@ -302,7 +302,7 @@ def run(jobs: list[Job], parallel: int, logs: Path, out: Path, records: Path | N
     print(f"{len(done)} of {len(jobs)} steps already done; {len(pending)} to run", flush=True)
     while pending or running:
         ready = [j for j in pending if all(a in done or a in final for a in j.after)]
-        for job in sorted(ready, key=lambda j: not j.name.startswith("eval:")):  # finish rows before training more
+        for job in sorted(ready, key=lambda j: not j.name.startswith(("eval:", "subgoals:"))):  # rows before training
             if sum(j.threads for j in running) + job.threads > max(parallel, job.threads):
                 break
             env = dict(os.environ, OMP_NUM_THREADS=str(job.threads), MKL_NUM_THREADS=str(job.threads))
