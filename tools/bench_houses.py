@@ -5,8 +5,10 @@ splits: the median and slowest time to generate a house and to build + settle it
 instances and geoms, and how many houses fail each check: a free object penetrating another body
 by more than 5 mm, one below the floor or outside the house, one drifting more than 1 cm over
 2 s, a door or drawer that cannot sweep its range (``moca_sim.scene.validate``), a room the
-navigation grid does not reach, a door way the agent cannot walk through
-(``moca_sim.scene.house.check_house``), and any that raised.
+navigation grid (every door open) does not reach, a door way the agent cannot walk through
+(``moca_sim.scene.house.check_house``), a door that once opened does not join its two rooms on the
+grid (the other doors as the house starts), one that shut does not block its door way, and any that
+raised; with how many doors the houses have and how many start open.
 
 Then the cost of a navigation step (``Simulator.step`` of a random MoveAhead / Rotate / Look, its
 frame rendered) in ``--step-houses`` 6-room houses against single rooms of each of ALFRED's four
@@ -31,11 +33,14 @@ from tqdm import tqdm
 
 from moca_sim.catalog import ROOM_TYPES
 from moca_sim.scene import build_nav_grid, build_settled, generate_scene
+from moca_sim.scene.doors import doors, doorway_of
 from moca_sim.scene.house import check_house, generate_house
+from moca_sim.scene.navgrid import open_nav_grid
 from moca_sim.scene.validate import validate
 from moca_sim.sim.simulator import SimConfig, Simulator
 
-CHECKS = ("penetrating", "below_floor", "drifting", "blocked_joints", "unreachable", "blocked_door", "error")
+CHECKS = ("penetrating", "below_floor", "drifting", "blocked_joints", "unreachable", "blocked_door",
+          "impassable_door", "leaky_door", "error")
 NAV = ("MoveAhead", "MoveAhead", "MoveAhead", "RotateLeft", "RotateRight", "LookUp", "LookDown")
 TARGET = 1.5
 
@@ -54,11 +59,14 @@ def check_one(rooms: int, seed: int, split: str, physics: bool) -> dict:
         out["message"] = f"House{rooms}_{seed}_{split}: {type(exc).__name__}: {exc}"
         return out
     out.update(gen=t1 - t0, build=t2 - t1, instances=len(spec.instances), geoms=built.model.ngeom)
-    grid = build_nav_grid(spec)
+    grid = open_nav_grid(spec)
     house = check_house(spec, grid)
     out["bad"]["unreachable"] = int(bool(house.unreachable_rooms))
     out["bad"]["blocked_door"] = int(bool(house.blocked_doorways))
     out["cells"] = len(grid.cells)
+    out["doors"] = len(doors(spec))
+    out["open"] = sum(bool(d.state.get("isOpen")) for d in doors(spec))
+    out["bad"]["impassable_door"], out["bad"]["leaky_door"] = door_checks(spec)
     if physics:
         report = validate(built, data)
         for key in ("penetrating", "drifting", "blocked_joints"):
@@ -68,10 +76,24 @@ def check_one(rooms: int, seed: int, split: str, physics: bool) -> dict:
     return out
 
 
+def door_checks(spec) -> tuple[int, int]:
+    """How many of a house's doors, once opened (the others as the house starts), leave their door way
+    impassable (its two rooms not joined through it on the grid), and how many, shut, do not block it."""
+    impassable = leaky = 0
+    for door in doors(spec):
+        rooms = doorway_of(spec, door.object_id).rooms
+        if rooms in check_house(spec, build_nav_grid(spec, doors={door.object_id: True})).blocked_doorways:
+            impassable += 1
+        if rooms not in check_house(spec, build_nav_grid(spec, doors={door.object_id: False})).blocked_doorways:
+            leaky += 1
+    return impassable, leaky
+
+
 def table(args) -> list[str]:
     """The generation and validity table, one row per house size; returns the messages of houses that failed."""
     print(f"{'rooms':>5} {'houses':>6} {'gen ms':>7} {'max':>6} {'build+settle ms':>15} {'max':>6} "
-          f"{'instances':>9} {'geoms':>5} {'cells':>5} | " + " ".join(f"{c:>12}" for c in CHECKS))
+          f"{'instances':>9} {'geoms':>5} {'cells':>5} {'doors':>5} {'open':>4} | "
+          + " ".join(f"{c:>12}" for c in CHECKS))
     messages = []
     for rooms in args.sizes:
         rows = [check_one(rooms, seed, split, not args.no_validate)
@@ -85,7 +107,8 @@ def table(args) -> list[str]:
             print(f"{rooms:5d} {len(rows):6d} {med(r['gen'] for r in good) * 1e3:7.0f} "
                   f"{max(r['gen'] for r in good) * 1e3:6.0f} {med(r['build'] for r in good) * 1e3:15.0f} "
                   f"{max(r['build'] for r in good) * 1e3:6.0f} {med(r['instances'] for r in good):9.0f} "
-                  f"{med(r['geoms'] for r in good):5.0f} {med(r['cells'] for r in good):5.0f} | "
+                  f"{med(r['geoms'] for r in good):5.0f} {med(r['cells'] for r in good):5.0f} "
+                  f"{sum(r['doors'] for r in good):5d} {sum(r['open'] for r in good):4d} | "
                   + " ".join(f"{bad[c]:12d}" for c in CHECKS))
         elif rows:
             print(f"{rooms:5d} {len(rows):6d} every house failed | " + " ".join(f"{bad[c]:12d}" for c in CHECKS))
@@ -135,7 +158,8 @@ def step_costs(args) -> None:
         print(f"{key:>20} {value * 1e3:8.2f} {value / room:8.2f} {statistics.median(drawn[key]):11.0f}")
     ratio = med["house"] / room
     print(f"6-room house step / single-room step (median of the four types): {ratio:.2f}x, target <= {TARGET}x: "
-          f"{'PASS' if ratio <= TARGET else 'MISS'}")
+          f"{'PASS' if ratio <= TARGET else 'MISS'} (the houses' {sum(len(doors(h)) for h in houses)} doors as they "
+          f"start, {sum(bool(d.state.get('isOpen')) for h in houses for d in doors(h))} open)")
 
 
 def main() -> None:

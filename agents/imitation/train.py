@@ -106,12 +106,15 @@ def with_ablation(config: PolicyConfig, ablation: str | None) -> PolicyConfig:
     return replace(config, **ABLATIONS[ablation])
 
 
-def build_model(kind: str, config: PolicyConfig, vocab_size: int, visual: tuple[int, int]) -> torch.nn.Module:
-    """A fresh ``kind`` network for features of ``visual`` = (channels, size)."""
+def build_model(kind: str, config: PolicyConfig, vocab_size: int, visual: tuple[int, int],
+                n_classes: int | None = None) -> torch.nn.Module:
+    """A fresh ``kind`` network for features of ``visual`` = (channels, size); MOCA's class decoder over the first
+    ``n_classes`` of ``CLASS_VOCAB`` (None: all of it; a checkpoint's own count, :func:`checkpoint_classes`)."""
     common = dict(vocab_size=vocab_size, n_actions=len(ACTION_VOCAB), word_dim=config.word_dim, hidden=config.hidden,
                   visual_channels=visual[0], visual_size=visual[1], dropout=config.dropout, mask_size=config.mask_size)
     if kind == "moca":
-        return Moca(MocaConfig(n_classes=len(CLASS_VOCAB), num_filters=config.num_filters, attn_dim=config.attn_dim,
+        n_classes = len(CLASS_VOCAB) if n_classes is None else n_classes
+        return Moca(MocaConfig(n_classes=n_classes, num_filters=config.num_filters, attn_dim=config.attn_dim,
                                dynamic_filters=config.dynamic_filters, decoupled=config.decoupled,
                                object_centric=config.object_centric, **common))
     if kind == "seq2seq":
@@ -136,11 +139,21 @@ class Policy:
     maskgen: dict
 
 
+def checkpoint_classes(ckpt: dict) -> int | None:
+    """How many classes of ``CLASS_VOCAB`` a policy checkpoint's class decoder predicts: as it records them, else
+    as its weights have them (a checkpoint trained before the vocabulary grew predicts its first classes, which
+    kept their indices); None for a model without one."""
+    if "n_classes" in ckpt:
+        return int(ckpt["n_classes"])
+    head = ckpt["model"].get("class_head.2.weight")
+    return None if head is None else int(head.shape[0])
+
+
 def load_policy(path: str | Path, kinds: tuple[str, ...] = MODELS) -> Policy:
     """The policy of a checkpoint written by :func:`train_policy`; another kind of file is an error naming both."""
     ckpt = runs.read_checkpoint(path, kinds)
     config = PolicyConfig(**ckpt["config"])
-    model = build_model(ckpt["kind"], config, len(ckpt["vocab"]), tuple(ckpt["visual"]))
+    model = build_model(ckpt["kind"], config, len(ckpt["vocab"]), tuple(ckpt["visual"]), checkpoint_classes(ckpt))
     model.load_state_dict(ckpt["model"])
     return Policy(ckpt["kind"], model.eval(), Vocab(ckpt["vocab"]), config, ckpt["maskgen"])
 
@@ -216,7 +229,7 @@ def train_policy(kind: str, data_root: str | Path, maskgen: str | Path, out_dir:
     dataset = FeatureTrajectories(data_root, "train", features, vocab, masks=True, colour_swap=config.colour_swap,
                                   seed=config.seed)
     visual = tuple(dataset[0]["features"].shape[1:3])
-    model = build_model(kind, config, len(vocab), visual)
+    model = build_model(kind, config, len(vocab), visual, checkpoint_classes(previous) if previous else None)
     optimizer = torch.optim.Adam(model.parameters(), lr=config.lr)
     state = {"epoch": 0, "batch": 0, "step": 0, "seconds": 0.0, "loss": None}
     if previous:
@@ -246,6 +259,7 @@ def train_policy(kind: str, data_root: str | Path, maskgen: str | Path, out_dir:
     def save() -> None:
         runs.save_atomic({"kind": kind, "model": model.state_dict(), "optimizer": optimizer.state_dict(), **state,
                           "config": asdict(config), "vocab": vocab.words, "visual": list(visual),
+                          **({"n_classes": model.config.n_classes} if kind == "moca" else {}),
                           "features": str(features), "maskgen": maskgen_ckpt | {"optimizer": None}}, ckpt_path)
 
     valid_loader = None

@@ -194,13 +194,14 @@ def train_maskgen(data_root: str | Path, out_dir: str | Path, config: MaskgenCon
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     torch.manual_seed(config.seed)
-    model = MaskGenerator(width=config.width, input_size=config.image_size)
-    optimizer = torch.optim.Adam(model.parameters(), lr=config.lr)
-    state = {"epoch": 0, "batch": 0, "step": 0, "seconds": 0.0, "loss": None}
     ckpt_path = out / runs.CHECKPOINT
     resuming = resume and ckpt_path.exists()
+    ckpt = read_checkpoint(ckpt_path) if resuming else None
+    # a run resumed goes on with its own class count (one begun before CLASS_VOCAB grew keeps its classes)
+    model = MaskGenerator(*((ckpt["n_classes"],) if resuming else ()), width=config.width, input_size=config.image_size)
+    optimizer = torch.optim.Adam(model.parameters(), lr=config.lr)
+    state = {"epoch": 0, "batch": 0, "step": 0, "seconds": 0.0, "loss": None}
     if resuming:
-        ckpt = read_checkpoint(ckpt_path)
         for field in ("width", "image_size"):
             if ckpt["config"][field] != getattr(config, field):
                 raise InvalidValueError(f"{ckpt_path} was trained with {field}={ckpt['config'][field]}, not "

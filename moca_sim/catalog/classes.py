@@ -1,7 +1,9 @@
 """The class registry: one :class:`ObjectClass` record per ALFRED class moca_sim knows.
 
 Affordances and receptacle contents come from ALFRED's tables (``alfred_classes.json``, a copy
-of ``shared/reference``); kinds, sizes and rooms from :mod:`moca_sim.catalog.table`.
+of ``shared/reference``); kinds, sizes and rooms from :mod:`moca_sim.catalog.table`, which also keeps
+the affordances of the classes ALFRED lacks (the house's door: :data:`~moca_sim.catalog.table.HOUSE_CLASSES`,
+openable by :data:`~moca_sim.catalog.table.EXTRA_OPENABLE`).
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ import numpy as np
 from moca_sim.catalog.table import (
     CLASS_TABLE,
     DIRTYABLE,
+    EXTRA_OPENABLE,
     EXTRA_TOGGLEABLE,
     ROOM_CODES,
     SLICED_FORM,
@@ -23,7 +26,7 @@ from moca_sim.catalog.table import (
 from moca_sim.errors import InvalidValueError, UnknownNameError
 
 ROOM_TYPES = ("Kitchen", "LivingRoom", "Bedroom", "Bathroom")
-KINDS = ("object", "appliance", "fixture", "part", "wall")
+KINDS = ("object", "appliance", "fixture", "part", "wall", "door")
 
 
 @dataclass(frozen=True)
@@ -84,7 +87,7 @@ def _build() -> dict[str, ObjectClass]:
             rooms=tuple(ROOM_CODES[c] for c in rooms),
             pickupable=kind == "object",
             receptacle=name in accepts,
-            openable=name in tables["openable_classes"],
+            openable=name in tables["openable_classes"] or name in EXTRA_OPENABLE,
             toggleable=name in actions["Toggleable"] or name in EXTRA_TOGGLEABLE,
             sliceable=name in actions["Sliceable"] or name in SLICED_FORM,
             heatable=name in actions["Heatable"],

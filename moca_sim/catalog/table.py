@@ -10,6 +10,8 @@ Kinds:
 - ``fixture``: furniture, an appliance or another thing standing on the floor, placed by the room generator.
 - ``part``: mounted in or on a fixture at a place the fixture dictates (a drawer in a dresser).
 - ``wall``: mounted on a wall (a window, a towel holder).
+- ``door``: a hinged leaf in a house's door way between two rooms (:data:`HOUSE_CLASSES`), placed by the
+  house generator, never by a room's recipe.
 
 ALFRED lists seven classes with no affordance at all (no receptacle takes them, none opens or
 toggles): boots, curtains, a hamper's lid, a paper towel roll on its holder, a scrub brush, a
@@ -149,7 +151,21 @@ CLASS_TABLE: dict[str, tuple[str, tuple, tuple, str]] = {
     "Curtains": ("wall", (1.00, 0.08, 1.05), (1.60, 0.12, 1.25), "LB"),
     "PaperTowelRoll": ("wall", (0.28, 0.14, 0.15), (0.32, 0.16, 0.17), "KT"),
     "ShowerDoor": ("wall", (0.03, 0.66, 1.20), (0.04, 0.76, 1.40), "T"),
+    # --- house-only classes (HOUSE_CLASSES): in no ALFRED room type --------------------------
+    # a door: its size is its door way's (the opening's width, the passage's depth through both walls, the
+    # opening's height); the leaf inside is thinner (moca_sim.catalog.shapes.doors)
+    "Door": ("door", (0.80, 0.20, 2.00), (1.00, 0.30, 2.20), ""),
 }
+
+#: Classes that only a house has, in the order they were added (never sorted in among the others): a door in
+#: a door way. They are no ALFRED class and appear in no room type; ``alfred_classes.json`` stays ALFRED's own
+#: tables, so their affordances are kept here (:data:`EXTRA_OPENABLE`). Class indices
+#: (``moca_sim.data.datasets.CLASS_VOCAB``) put them after the sorted classes of rooms, so that adding one
+#: leaves the index of every earlier class, and every model trained on them, as it was.
+HOUSE_CLASSES: tuple[str, ...] = ("Door",)
+
+#: Openable classes beyond ALFRED's ``openable_classes``: a house's door (not pickupable, no receptacle).
+EXTRA_OPENABLE = frozenset({"Door"})
 
 #: Classes that start some episodes dirty (ALFRED's ``isDirty`` objects among the cleanables).
 DIRTYABLE = frozenset({"Bowl", "Cup", "Mug", "Pan", "Plate", "Pot", "Cloth"})

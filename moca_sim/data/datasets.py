@@ -20,6 +20,7 @@ from torch.nn.utils.rnn import pad_sequence
 from torch.utils.data import Dataset
 
 from moca_sim.catalog import CLASSES
+from moca_sim.catalog.table import HOUSE_CLASSES
 from moca_sim.data.alfred_format import Image, read_traj
 from moca_sim.data.splits import SPLITS, TEST_SPLITS, check_split
 from moca_sim.errors import InvalidValueError, UnknownNameError
@@ -31,8 +32,13 @@ from moca_sim.sim.slicing import class_of
 ACTION_VOCAB = ("<<pad>>", "<<seg>>", "<<stop>>", "LookDown_15", "LookUp_15", "RotateLeft_90", "RotateRight_90",
                 "MoveAhead_25", "PickupObject", "PutObject", "OpenObject", "CloseObject", "ToggleObjectOn",
                 "ToggleObjectOff", "SliceObject")
-#: Target-object classes: ``<<none>>`` (index 0, navigation and stop), then the catalog's classes sorted.
-CLASS_VOCAB = ("<<none>>",) + tuple(sorted(CLASSES))
+#: Target-object classes: ``<<none>>`` (index 0, navigation and stop), then the catalog's classes of rooms
+#: sorted, then the classes only houses have (:data:`~moca_sim.catalog.table.HOUSE_CLASSES`, a door) in the
+#: order they were added. The vocabulary only ever grows at its end: models trained on it (the mask generator's
+#: class heads, MOCA's class decoder, the reference checkpoints in ``agents/reference``) index it, so a class
+#: added later must not move the index of any earlier one; a model trained before a class existed has fewer
+#: outputs and still means the same class by each of them.
+CLASS_VOCAB = ("<<none>>",) + tuple(sorted(set(CLASSES) - set(HOUSE_CLASSES))) + HOUSE_CLASSES
 
 _ACTION_INDEX = {a: k for k, a in enumerate(ACTION_VOCAB)}
 _CLASS_INDEX = {c: k for k, c in enumerate(CLASS_VOCAB)}
@@ -299,7 +305,7 @@ class NavigationDataset(Dataset):
         else:
             text = record["instructions" if self.style == "r2r" else "goal_descriptions"][k]
             dialog = []
-        actions = [_ACTION_INDEX[ALFRED_NAMES[a]] for a in record["reference_actions"]] + [_ACTION_INDEX[STOP]]
+        actions = [_ACTION_INDEX[ALFRED_NAMES.get(a, a)] for a in record["reference_actions"]] + [_ACTION_INDEX[STOP]]
         item = {
             "instruction": self._words(text),
             "dialog": torch.tensor(self.vocab.encode(dialog), dtype=torch.long),

@@ -164,12 +164,18 @@ def _write_scene(out: Path, spec) -> None:
 
 def _walk(sim, episode, frames: bool) -> tuple[list, str | None]:
     """Walk the reference path in ``sim`` (stood at the start): the frames before each action and after the last
-    (with ``frames``), and why the walk does not verify (None when every move succeeded and it ends on a goal cell)."""
+    (with ``frames``), and why the walk does not verify (None when every action succeeded, each door it opens
+    being the one the episode names, and it ends on a goal cell)."""
+    from moca_sim.tasks.navigation import OPEN_DOOR, step_navigation
+
     rgb = [sim.rgb().copy()] if frames else []
     cells = [sim.pose.cell]
+    doors = iter(door for _, door in episode.doors)
     with nullcontext() if frames else sim.without_frames():
         for k, action in enumerate(episode.reference_actions):
-            event = sim.step(action)
+            event = step_navigation(sim, action)
+            if event.last_action_success and action == OPEN_DOOR and event.target != next(doors, None):
+                return rgb, f"reference action {k} ({action}) opened {event.target}, not the door on the path"
             if not event.last_action_success:
                 return rgb, f"reference action {k} ({action}) failed: {event.error_message}"
             cells.append(sim.pose.cell)
@@ -196,6 +202,7 @@ def build_record(spec, episode, sim, split: str, index: int, options: Navigation
                     {"nav_idx": e.pose_index, "cell": list(e.cell), "role": "oracle", "message": e.answer_text}]
     hint = episode.hint_object_id
     goal_type = spec.instance(episode.goal_object_id).object_type if episode.goal_object_id else None
+    opens = {"doors": [[k, door] for k, door in episode.doors]} if episode.doors else {}
     return {
         "format": FORMAT,
         "id": episode_name(split, index),
@@ -226,6 +233,7 @@ def build_record(spec, episode, sim, split: str, index: int, options: Navigation
         "hint_object_id": hint,
         "dialog_history": history,
         "frames": [],
+        **opens,
     }
 
 
@@ -256,7 +264,7 @@ def _write_folder(folder: Path, record: dict, rgb: list) -> None:
 def generate_navigation_episode(out: Path, split: str, index: int, options: NavigationOptions) -> dict:
     """Generate, verify and write episode ``index`` of ``split`` under ``out``; its progress record."""
     from moca_sim.data.generate import _simulator
-    from moca_sim.scene.navgrid import build_nav_grid
+    from moca_sim.scene.navgrid import open_nav_grid
     from moca_sim.sim.simulator import SimConfig
     from moca_sim.tasks.navigation import sample_navigation_episode
 
@@ -264,7 +272,7 @@ def generate_navigation_episode(out: Path, split: str, index: int, options: Navi
     out = Path(out)
     task_type, scene, base_seed = navigation_seeds(split, index, options)
     spec = make_scene(scene)
-    grid = build_nav_grid(spec)
+    grid = open_nav_grid(spec)
     sim = _simulator(SimConfig(width=options.width, height=options.height))
     discarded = []
     for draw in range(MAX_DRAWS):
@@ -275,8 +283,13 @@ def generate_navigation_episode(out: Path, split: str, index: int, options: Navi
             discarded.append({"seed": seed, "reason": str(e)})
             continue
         sim.reset(spec, episode.start)  # afresh for every episode: its files do not depend on what ran before
+        start_doors = sim.door_states()
+        if start_doors:  # the oracle answers as if every door were open: the path opens the shut ones
+            sim.set_doors(True)
         record = build_record(spec, episode, sim, split, index, options)
         sim.teleport(episode.start)
+        if start_doors:
+            sim.set_doors(start_doors)
         test = split in TEST_SPLITS
         rgb, problem = _walk(sim, episode, options.frames and not test)
         if problem:
@@ -434,7 +447,7 @@ def record_episode(record: dict):
         start_cell=tuple(record["start"]["cell"]), start_rotation=int(record["start"]["rotation"]),
         goal_object_id=goal["object_id"], goal_room=goal["room"], goal_cells=cells(goal["cells"]),
         path=cells(record["path"]), success_radius=float(goal["success_radius"]),
-        hint_object_id=record["hint_object_id"])
+        hint_object_id=record["hint_object_id"], doors=tuple((int(k), str(d)) for k, d in record.get("doors", ())))
 
 
 def record_scene(root: str | Path, record: dict):

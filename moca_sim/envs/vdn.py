@@ -46,6 +46,9 @@ cells visited; the questions and the distance before and after each, by
 **Houses.** The scene source is any callable ``scenes(rng) -> SceneSpec``: :class:`HouseScenes` draws houses of
 N rooms from the split's seeds, and ``rooms=`` is the room lookup (:func:`~moca_sim.tasks.navigation.room_at`,
 which reads a house SceneSpec's rooms: region goals are the house's rooms); the spaces do not depend on the scene.
+Its actions open nothing, so a house's doors stand open here (``Simulator.set_doors``, whatever the SceneSpec
+says they start as): the grid is the one with every door open, on which episodes' paths lie, and an episode's
+``OpenObject`` steps (:attr:`NavigationEpisode.doors`) are not needed.
 """
 
 from __future__ import annotations
@@ -447,7 +450,7 @@ class VdnEnv(gymnasium.Env[dict[str, np.ndarray], int]):
             self._load(spec)
             try:
                 episode = sample_navigation_episode(spec, episode_seed, self.task_type, self.sim.grid, self.rooms,
-                                                    self.min_distance)
+                                                    self.min_distance, self.sim.door_states())
             except InvalidValueError as error:  # this scene poses no such episode: draw another
                 why = str(error)
                 continue
@@ -463,6 +466,8 @@ class VdnEnv(gymnasium.Env[dict[str, np.ndarray], int]):
                 here.scene_id == spec.scene_id and here.hash() == spec.hash())):
             self._scene_ready = False  # until the new scene stands
             self.sim.reset(spec)
+            if self.sim.doors:  # no action here opens a door: a house's doors stand open
+                self.sim.set_doors(True)
             self._scene_ready = True
 
     def _check_given(self, spec: object, episode: object) -> None:

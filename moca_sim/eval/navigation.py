@@ -3,9 +3,11 @@ simulator, with the two baselines every navigation table is read against: the sh
 (the ceiling: it walks the reference path and stops) and a seeded random walker (the floor).
 
 An agent here answers :meth:`act` with a navigation action name (``MoveAhead``, ``RotateLeft``,
-``RotateRight``, ``LookUp``, ``LookDown``) or ``Stop``, after :meth:`reset` with the episode; it is
-stepped in the simulator without frames (the baselines need none), for at most
-:data:`MAX_NAV_STEPS` steps. Each walk becomes a :class:`~moca_sim.eval.metrics.NavigationRecord`,
+``RotateRight``, ``LookUp``, ``LookDown``), ``OpenObject`` (a house's door in front of it:
+:func:`~moca_sim.tasks.navigation.step_navigation`) or ``Stop``, after :meth:`reset` with the episode; it
+is stepped in the simulator without frames (the baselines need none), for at most
+:data:`MAX_NAV_STEPS` steps. Distances are geodesic on the grid with every door open (a shut door costs
+the action that opens it, not a detour). Each walk becomes a :class:`~moca_sim.eval.metrics.NavigationRecord`,
 scored by :func:`~moca_sim.eval.metrics.score_navigation_episode` and summarised by
 :func:`~moca_sim.eval.metrics.summarize_navigation_episodes`.
 
@@ -40,7 +42,7 @@ from moca_sim.eval.metrics import (
 from moca_sim.scene.generate import generate_scene
 from moca_sim.scene.spec import SceneSpec
 from moca_sim.sim.simulator import Event, SimConfig, Simulator
-from moca_sim.tasks.navigation import NavigationEpisode, sample_navigation_episodes
+from moca_sim.tasks.navigation import OPEN_DOOR, NavigationEpisode, sample_navigation_episodes, step_navigation
 
 #: The most steps (``Stop`` not counted) an agent gets in a navigation episode.
 MAX_NAV_STEPS = 200
@@ -102,9 +104,10 @@ def rollout(sim: Simulator, spec: SceneSpec, episode: NavigationEpisode, agent: 
             action = agent.act(event)
             if action in ("Stop", "<<stop>>"):
                 break
-            if action not in NAV_ACTIONS:
-                raise InvalidValueError(f"not a navigation action: {action!r}; valid: {', '.join(NAV_ACTIONS)}, Stop")
-            event = sim.step(action)
+            if action not in NAV_ACTIONS and action != OPEN_DOOR:
+                raise InvalidValueError(f"not a navigation action: {action!r}; valid: {', '.join(NAV_ACTIONS)}, "
+                                        f"{OPEN_DOOR}, Stop")
+            event = step_navigation(sim, action)
             steps += 1
             cells.append(sim.pose.cell)
     return NavigationRecord(episode.episode_id, episode.task_type, tuple(cells), episode.goal_cells, episode.path,
@@ -122,7 +125,7 @@ def evaluate_navigation(scenes: Iterable[tuple[SceneSpec, Sequence[NavigationEpi
         for spec, episodes in scenes:
             for episode in episodes:
                 record = rollout(sim, spec, episode, agent, max_steps)
-                scores.append(score_navigation_episode(record, sim.grid))
+                scores.append(score_navigation_episode(record, sim.open_grid))
     finally:
         if own:
             sim.close()
@@ -211,7 +214,7 @@ def _episode_job(rel: str) -> dict:
         episode, spec = record_episode(record), record_scene(data, record)
         sim = _worker["sim"]
         walked = rollout(sim, spec, episode, _worker["agent"], s.max_steps)
-        score = score_navigation_episode(walked, sim.grid)
+        score = score_navigation_episode(walked, sim.open_grid)
         return {"episode": rel, "id": record["id"], "scan": record["scan"], **score,
                 "cells": [list(c) for c in walked.cells]}
     except Exception as e:  # logged and retried on the next run; the run goes on

@@ -7,7 +7,9 @@
 a pose in front of the target with the camera pitched at it, interactions by mask — and
 records them, interactions by the target's ground-truth mask, so that a demonstration replays
 from its actions and masks alone. The walking is all in GotoLocations, as in ALFRED's data: an
-interaction subgoal only tilts the camera and acts, and no GotoLocation is empty.
+interaction subgoal only tilts the camera and acts, and no GotoLocation is empty. In a house, paths run
+on the grid with every door open, and a GotoLocation that comes to a shut door opens it (``OpenObject``
+by its mask, recorded in that GotoLocation) before it walks through.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ from moca_sim.catalog import get_class
 from moca_sim.sim.rle import decode_mask, encode_mask
 from moca_sim.errors import MocaSimError
 from moca_sim.expert.navigation import facing, shortest_actions
+from moca_sim.scene.navgrid import closed_door_cells
 from moca_sim.scene.spec import SceneSpec
 from moca_sim.sim.agent import HORIZON_MAX, HORIZON_MIN, HORIZON_STEP, AgentPose
 from moca_sim.sim.effects import put_spots
@@ -363,8 +366,9 @@ def _best_pose(sim: Simulator, k: int, cells: list[int], reach: np.ndarray, hori
 
 
 def _path_to(sim: Simulator, goal: AgentPose, object_id: str) -> list[str]:
-    """Low-level actions from the current pose to ``goal`` (a pose for interacting with ``object_id``)."""
-    path = shortest_actions(sim.grid, sim.pose, goal)
+    """Low-level actions from the current pose to ``goal`` (a pose for interacting with ``object_id``), on the
+    grid with every door open (:func:`_walk` opens the shut ones)."""
+    path = shortest_actions(sim.open_grid, sim.pose, goal)
     if path is None:
         raise PlanningError(f"no path to {object_id}", object_id)
     dh = (goal.horizon - sim.pose.horizon) // HORIZON_STEP
@@ -387,12 +391,25 @@ def _best_horizon(sim: Simulator, object_id: str) -> int:
 
 
 def _walk(sim: Simulator, actions: list[str], k: int, steps: list[Step]) -> None:
-    """Take navigation actions for subgoal ``k``, recording them; a failed one is a planning error."""
+    """Take navigation actions for subgoal ``k``, recording them, first opening a shut door that a move would
+    enter; a failed one is a planning error."""
     for action in actions:
+        if action == "MoveAhead" and sim.doors:
+            _open_doors_ahead(sim, k, steps)
         ev = sim.step(action)
         if not ev.last_action_success:
             raise PlanningError(f"subgoal {k}: {action} failed: {ev.error_message}")
         steps.append(Step(action, k))
+
+
+def _open_doors_ahead(sim: Simulator, k: int, steps: list[Step]) -> None:
+    """Open (by their masks, recorded under subgoal ``k``) the shut doors that take the cell ahead."""
+    ahead = sim.pose.ahead()
+    if ahead in sim.grid or ahead not in sim.open_grid:
+        return
+    for door in sim.doors:
+        if not sim.states[door].isOpen and ahead in closed_door_cells(sim.open_grid, sim.spec, door):
+            _interact(sim, "OpenObject", door, k, steps)
 
 
 def _in_view(sim: Simulator, target: str, k: int, steps: list[Step]) -> bool:

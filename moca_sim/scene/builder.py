@@ -342,6 +342,16 @@ def build_scene(spec: SceneSpec, extend: Callable[[mujoco.MjSpec], None] | None 
     return built
 
 
+def set_initial_joints(built: BuiltScene, data: mujoco.MjData) -> None:
+    """Stand each articulation as its instance's initial state says: the joints of an instance that starts open
+    (``state["isOpen"]``, a house's open door) at the open end of their range, their servos' targets with them;
+    every other joint stays closed, as built. Call it on a fresh ``MjData``, before the first ``mj_forward``."""
+    starts_open = {inst.object_id for inst in built.spec.instances if inst.state.get("isOpen", False)}
+    for j in built.joints:
+        if j.object_id in starts_open:
+            data.qpos[j.qpos_adr] = data.ctrl[j.actuator_id] = j.range[1]
+
+
 def _room_tables(built: BuiltScene, shell_rooms: dict[str, int]) -> tuple[np.ndarray, np.ndarray]:
     """The room of every geom and light of a house: the shell's as built, an instance's where it stands."""
     model, spec = built.model, built.spec

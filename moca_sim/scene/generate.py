@@ -377,17 +377,8 @@ class RoomBuilder:
         """Floor fixtures the agent could not stand in front of (within ``REACH`` of their front's middle)."""
         from moca_sim.scene.navgrid import build_nav_grid
 
-        pts = build_nav_grid(self.spec(0, "seen")).points
-        out = []
-        for f in self.fixtures:
-            cls = get_class(f.object_type)
-            if f.parent is not None or cls.kind != "fixture" or not cls.interactable:
-                continue
-            fx, fy = front_direction(f.yaw)
-            front = np.array([f.pos[0] + fx * f.size[1] / 2, f.pos[1] + fy * f.size[1] / 2])
-            if not pts.size or np.linalg.norm(pts - front, axis=1).min() > REACH:
-                out.append(f.object_id)
-        return out
+        reachable = reachable_fixtures(self.fixtures, build_nav_grid(self.spec(0, "seen")).points)
+        return [k for k in floor_fixture_fronts(self.fixtures) if k not in reachable]
 
     # --- output ----------------------------------------------------------------------------
     def lights(self) -> tuple[Light, ...]:
@@ -457,3 +448,21 @@ def single_instance_scene(object_type: str, seed: int = 0, style_split: str = "s
     room.add(object_type, (2.0, 2.0, z), 0.0, size)
     spec = room.spec(int(seed), style_split)
     return dataclasses.replace(spec, scene_id=f"{object_type}_{seed}_{style_split}", walls=())
+
+
+def floor_fixture_fronts(fixtures) -> dict[str, np.ndarray]:
+    """The middle of the front of each floor fixture one can act on (objectId -> (x, y)), where the agent
+    stands to act on it."""
+    fronts = {}
+    for f in fixtures:
+        cls = get_class(f.object_type)
+        if f.parent is None and cls.kind == "fixture" and cls.interactable:
+            fx, fy = front_direction(f.yaw)
+            fronts[f.object_id] = np.array([f.pos[0] + fx * f.size[1] / 2, f.pos[1] + fy * f.size[1] / 2])
+    return fronts
+
+
+def reachable_fixtures(fixtures, points: np.ndarray) -> set[str]:
+    """The floor fixtures (:func:`floor_fixture_fronts`) whose front lies within :data:`REACH` of a grid point."""
+    return {k for k, front in floor_fixture_fronts(fixtures).items()
+            if points.size and np.linalg.norm(points - front, axis=1).min() <= REACH}

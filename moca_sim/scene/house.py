@@ -10,8 +10,17 @@ Each room is furnished by its type's recipe (:mod:`moca_sim.scene.recipes`, a ha
 in its own frame, exactly as a single room is, with its door ways kept clear and reachable, then
 moved to its place in the house: objectIds are made again from the house's coordinates (unique
 across the house), each room's materials are named ``room<k>/<name>`` and the plain materials
-instances share (metal, glass, ...) are the house's. Generation is a pure function of
-``(seed, rooms, style_split)``: every choice draws from generators seeded from them.
+instances share (metal, glass, ...) are the house's.
+
+Last, some door ways get a door (:func:`place_doors`, :data:`DOOR_CHANCE`): a ``Door`` fixture in the
+passage (:mod:`moca_sim.catalog.shapes.doors`), hinged at one jamb, opening into one of its two rooms
+(a room off the hallway, never the hallway, where two open leaves face to face would close it), closed
+or open at the start (:data:`OPEN_CHANCE`). Its swing lies in the 1 m its room keeps clear inside the door
+way and clear of every drawer and door that opens into it (the other jamb, or the other room, is tried
+first); a door whose open leaf would cut a door way or put a fixture out of reach is left out. Doors draw from
+generators of their own, so a house's rooms and furniture are what they were before houses had doors.
+Generation is a pure function of ``(seed, rooms, style_split)``: every choice draws from generators
+seeded from them.
 """
 
 from __future__ import annotations
@@ -21,12 +30,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from moca_sim.catalog.materials import MaterialSpec, check_split, room_palette
+from moca_sim.catalog.materials import MaterialSpec, check_split, draw_style, room_palette
 from moca_sim.errors import InvalidValueError
-from moca_sim.scene.generate import MAX_ATTEMPTS, RoomBuilder
-from moca_sim.scene.layout import DOOR_WIDTH, ROOM_SIZES, grid_length, rect_shell
-from moca_sim.scene.spec import (HOUSE, HOUSE_SPEC_VERSION, Doorway, Instance, Light, Room, SceneSpec, Wall,
-                                 inside_polygon, room_material)
+from moca_sim.scene.doors import swept_rect
+from moca_sim.scene.generate import MAX_ATTEMPTS, RoomBuilder, reachable_fixtures
+from moca_sim.scene.navgrid import open_nav_grid
+from moca_sim.scene.layout import DOOR_HEIGHT, DOOR_WIDTH, ROOM_SIZES, grid_length, rect_shell
+from moca_sim.scene.spec import (DOOR_CLASS, HOUSE, HOUSE_SPEC_VERSION, Doorway, Instance, Light, Room, SceneSpec,
+                                 Wall, inside_polygon, room_material)
 
 #: The fewest and the most rooms a house has (its hallway counts as a room).
 MIN_ROOMS, MAX_ROOMS = 2, 8
@@ -40,6 +51,10 @@ HALLWAY_WIDTH = 1.5
 DOOR_MARGIN = 0.35
 #: Materials instances take by their role's own name: one for the whole house.
 SHARED_MATERIALS = ("metal", "dark", "light", "glass", "stone")
+#: The chance that a door way has a door, and that a door starts open.
+DOOR_CHANCE, OPEN_CHANCE = 0.6, 0.5
+#: How many shapes (hinge sides) a door way's door tries, and how far (m) its swing keeps from another's.
+DOOR_SHAPES, SWING_MARGIN = 4, 0.02
 _ROOM_INDEX = {"Kitchen": 0, "LivingRoom": 1, "Bedroom": 2, "Bathroom": 3, "Hallway": 4}
 
 
@@ -92,8 +107,10 @@ def generate_house(seed: int, rooms: int = 5, style_split: str = "seen") -> Scen
     fixtures: list[Instance] = []
     objects: list[Instance] = []
     ids: set[str] = set()
+    palettes: list[dict[str, MaterialSpec]] = []
     for k, planned in enumerate(plan):
         room = furnish_room(planned, ceiling, style_split, [seed, rooms, unseen, k, _ROOM_INDEX[planned.room_type]])
+        palettes.append(room.palette)
         ox, oy = planned.x0, planned.y0
         for name, material in room.palette.items():
             if name not in SHARED_MATERIALS:
@@ -112,7 +129,7 @@ def generate_house(seed: int, rooms: int = 5, style_split: str = "seen") -> Scen
     y1 = max(p.y0 + p.depth for p in plan)
     key = Light((round((x0 + x1) / 2, 3), round((y0 + y1) / 2, 3), ceiling + 2.0), (0.3, 0.2, -1.0),
                 (0.45, 0.45, 0.42), directional=True)
-    return SceneSpec(
+    spec = SceneSpec(
         version=HOUSE_SPEC_VERSION,
         scene_id=house_id(seed, rooms, style_split),
         room_type=HOUSE,
@@ -128,6 +145,7 @@ def generate_house(seed: int, rooms: int = 5, style_split: str = "seen") -> Scen
         rooms=tuple(Room(p.name, p.room_type, _rect(p)) for p in plan),
         doorways=tuple(doorways),
     )
+    return place_doors(spec, palettes, [seed, rooms, unseen])
 
 
 # --- the floor plan ------------------------------------------------------------------------
@@ -302,6 +320,95 @@ def _move_instances(instances: list[Instance], room: int, ox: float, oy: float, 
             for inst in moved]
 
 
+# --- doors --------------------------------------------------------------------------------
+def place_doors(spec: SceneSpec, palettes: list[dict[str, MaterialSpec]], seed: list[int]) -> SceneSpec:
+    """``spec`` (a house without doors) with a door in some of its door ways.
+
+    Door way ``k`` draws from its own generator (``seed`` + ``[78, k]``) whether it gets a door
+    (:data:`DOOR_CHANCE`), whether that starts open (:data:`OPEN_CHANCE`), the room it opens into (of a
+    room and the hallway, the room), a few shape seeds (each says which jamb it hinges at) and its style
+    (from that room's palette, ``palettes[i]``). The first of those doors whose leaf sweeps clear of every
+    cabinet door, drawer and house door already placed (:func:`~moca_sim.scene.doors.swept_rect`; in a row
+    of rooms, the other room is tried next) is the door way's; none: no door. The doors are kept if, all open, the grid
+    still walks through every door way and reaches every fixture it reached without them; else they are
+    tried one by one and those that spoil either are left out.
+    """
+    before = _reachable_fixtures(spec, open_nav_grid(spec))
+    sweeps = [r for inst in spec.fixtures if (r := swept_rect(inst)) is not None]
+    chosen: list[tuple[int, Instance]] = []
+    for k in range(len(spec.doorways)):
+        for door in _doors_for(spec, k, palettes, np.random.default_rng([*seed, 78, k])):
+            swing = swept_rect(door)
+            if not any(swing.overlaps(other, SWING_MARGIN) for other in sweeps):
+                chosen.append((k, door))
+                sweeps.append(swing)
+                break
+    if not chosen:
+        return spec
+    spec_all = _with_doors(spec, chosen)
+    if _doors_fit(spec_all, before):
+        return spec_all
+    kept: list[tuple[int, Instance]] = []
+    for door in chosen:
+        if _doors_fit(_with_doors(spec, [*kept, door]), before):
+            kept.append(door)
+    return _with_doors(spec, kept)
+
+
+def _doors_for(spec: SceneSpec, k: int, palettes: list[dict[str, MaterialSpec]],
+               rng: np.random.Generator) -> list[Instance]:
+    """The doors door way ``k`` may have, best first (none if it draws no door): the room it opens into drawn
+    (a hallway's door way: its room), each of :data:`DOOR_SHAPES` shape seeds, then the other room."""
+    has, opens, side = rng.random() < DOOR_CHANCE, rng.random() < OPEN_CHANCE, int(rng.integers(2))
+    shape_seeds = [int(rng.integers(2**31)) for _ in range(DOOR_SHAPES)]
+    way = spec.doorways[k]
+    names = [r.name for r in spec.rooms]
+    rooms = [names.index(r) for r in way.rooms]
+    hall = [i for i in rooms if spec.rooms[i].room_type == "Hallway"]
+    fronts = [next(i for i in rooms if i not in hall)] if hall else [rooms[side], rooms[1 - side]]
+    styles = {front: {role: name if name in SHARED_MATERIALS else room_material(front, name)
+                      for role, name in draw_style(rng, palettes[front]).items()} for front in fronts}
+    if not has:
+        return []
+    x0, y0, x1, y1 = way.rect
+    cx, cy = round((x0 + x1) / 2, 4), round((y0 + y1) / 2, 4)
+    along_x = abs(way.side_a[0][0] - way.side_b[0][0]) > 1e-9  # the passage runs along x (rooms side by side)
+    size = (round(y1 - y0, 4), round(x1 - x0, 4), DOOR_HEIGHT) if along_x else (round(x1 - x0, 4),
+                                                                                round(y1 - y0, 4), DOOR_HEIGHT)
+    oid = f"{DOOR_CLASS}|{cx:+06.2f}|{0.0:+06.2f}|{cy:+06.2f}"
+    out = []
+    for front in fronts:
+        fx = [p[0] for p in spec.rooms[front].footprint]
+        fy = [p[1] for p in spec.rooms[front].footprint]
+        if along_x:  # the door's front (local +y, where it opens) faces the room it opens into
+            yaw = 270.0 if (min(fx) + max(fx)) / 2 > cx else 90.0
+        else:
+            yaw = 0.0 if (min(fy) + max(fy)) / 2 > cy else 180.0
+        out += [Instance(oid, DOOR_CLASS, (cx, cy, 0.0), yaw, size, shape_seed, styles[front],
+                         state={"isOpen": bool(opens)}) for shape_seed in shape_seeds]
+    return out
+
+
+def _with_doors(spec: SceneSpec, chosen: list[tuple[int, Instance]]) -> SceneSpec:
+    """``spec`` with the doors ``chosen`` ((door way index, Door)) among its fixtures and named by their door ways."""
+    by_way = {k: door for k, door in chosen}
+    ways = tuple(dataclasses.replace(w, door=by_way[k].object_id) if k in by_way else w
+                 for k, w in enumerate(spec.doorways))
+    return dataclasses.replace(spec, fixtures=(*spec.fixtures, *(door for _, door in chosen)), doorways=ways)
+
+
+def _doors_fit(spec: SceneSpec, before: set[str]) -> bool:
+    """Whether, every door open, the grid walks through every door way and reaches the fixtures in ``before``."""
+    grid = open_nav_grid(spec)
+    return check_house(spec, grid).ok and before <= _reachable_fixtures(spec, grid)
+
+
+def _reachable_fixtures(spec: SceneSpec, grid) -> set[str]:
+    """The floor fixtures one can act on whose front's middle a grid cell lies within :data:`REACH` of (as
+    :meth:`RoomBuilder.unreachable_fixtures` asks of a room)."""
+    return reachable_fixtures(spec.fixtures, grid.points)
+
+
 # --- checks --------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class HouseReport:
@@ -316,9 +423,10 @@ class HouseReport:
 
 
 def check_house(spec: SceneSpec, grid) -> HouseReport:
-    """Whether the navigation grid (one connected component, :func:`moca_sim.scene.navgrid.build_nav_grid`)
-    reaches into every room and walks through every door way: from a cell inside one of its rooms, over
-    cells of its passage, to a cell inside the other."""
+    """Whether the navigation grid (one connected component with every door open,
+    :func:`moca_sim.scene.navgrid.open_nav_grid`; or a grid with some doors shut, whose door ways it then
+    reports blocked) reaches into every room and walks through every door way: from a cell inside one of
+    its rooms, over cells of its passage, to a cell inside the other."""
     step = grid.step
     cells = set(grid.cells)
 

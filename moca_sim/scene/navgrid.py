@@ -3,17 +3,28 @@
 A position is standable when a disc of the agent's radius (0.2 m) around it lies inside the
 footprint and clear of everything that stands on the floor; the grid keeps the connected
 component (4-neighbour moves) around the room's centre, as ALFRED's reachable positions.
+
+Doors (:mod:`moca_sim.scene.doors`) are taken in two steps, so that a door that opens or closes
+changes only the cells its leaf takes: :func:`open_nav_grid` is the connected component with every
+door open (each open leaf, square to its wall, is an obstacle like any other), and
+:func:`with_doors` then takes out, for each closed door, the cells of its door way's passage and
+those its closed leaf comes within the agent's radius of. A closed door thus blocks its door way
+and an open one does not; the rooms beyond a closed door keep their cells (the agent may stand
+there, and reaches them once the door is open again). :func:`build_nav_grid` is both steps, with
+the doors as the spec says they start (or as ``doors=`` says they are).
 """
 
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
 
 from moca_sim.catalog import get_class
+from moca_sim.scene.doors import DOOR_KIND, door_states, doors, doorway_of, leaf_rect
 from moca_sim.scene.geometry import Rect, footprint
 from moca_sim.scene.spec import SceneSpec, inside_polygon
 
@@ -49,11 +60,13 @@ class NavGrid:
 
 
 def floor_obstacles(spec: SceneSpec) -> list[Rect]:
-    """Floor-plan boxes of everything that stands on the floor."""
+    """Floor-plan boxes of everything that stands on the floor, each door's leaf where it stands open."""
     out = []
     for inst in spec.instances:
         kind = get_class(inst.object_type).kind
-        if kind != "wall" and inst.pos[2] < FLOOR_CONTACT:
+        if kind == DOOR_KIND:
+            out.append(leaf_rect(inst, True))
+        elif kind != "wall" and inst.pos[2] < FLOOR_CONTACT:
             out.append(footprint(inst.pos, inst.yaw, inst.size))
     return out
 
@@ -82,9 +95,17 @@ def _decided(distance: np.ndarray, radius: float, exact) -> np.ndarray:
     return clear
 
 
-def build_nav_grid(spec: SceneSpec, radius: float = AGENT_RADIUS, step: float = GRID_STEP) -> NavGrid:
+def build_nav_grid(spec: SceneSpec, radius: float = AGENT_RADIUS, step: float = GRID_STEP,
+                   doors: Mapping[str, bool] | None = None) -> NavGrid:
     """Compute the grid of standable positions connected to the room's centre (a house's: to its first room's,
-    through the door ways: see :func:`house_nav_grid`)."""
+    through the door ways: see :func:`house_nav_grid`), less what closed doors block (:func:`with_doors`;
+    ``doors`` maps a door's objectId to whether it is open, else each is as the spec says it starts)."""
+    return with_doors(open_nav_grid(spec, radius, step), spec, door_states(spec, doors), radius)
+
+
+def open_nav_grid(spec: SceneSpec, radius: float = AGENT_RADIUS, step: float = GRID_STEP) -> NavGrid:
+    """The grid with every door open: standable positions (each open leaf an obstacle) connected to the room's
+    centre, a house's to its first room's."""
     if spec.rooms:
         return house_nav_grid(spec, radius, step)
     obstacles = floor_obstacles(spec)
@@ -156,8 +177,9 @@ def _inside_any(points: np.ndarray, polygons) -> np.ndarray:
 
 
 def house_nav_grid(spec: SceneSpec, radius: float = AGENT_RADIUS, step: float = GRID_STEP) -> NavGrid:
-    """The grid of a house: positions inside a room or a door way's passage, ``radius`` clear of the walls'
-    inner faces (the openings left out) and of everything on the floor, connected to the first room's centre."""
+    """The grid of a house with every door open: positions inside a room or a door way's passage, ``radius``
+    clear of the walls' inner faces (the openings left out) and of everything on the floor (each door's leaf
+    where it stands open), connected to the first room's centre."""
     xs = [p[0] for p in spec.footprint]
     ys = [p[1] for p in spec.footprint]
     ii, jj = np.meshgrid(np.arange(int(np.ceil(min(xs) / step)), int(np.floor(max(xs) / step)) + 1),
@@ -198,3 +220,30 @@ def _connected_from(free: set, step: float, cx: float, cy: float) -> NavGrid:
                 seen.add(c)
                 queue.append(c)
     return NavGrid(step, tuple(sorted(seen)))
+
+
+def with_doors(grid: NavGrid, spec: SceneSpec, open_doors: Mapping[str, bool], radius: float = AGENT_RADIUS) -> NavGrid:
+    """``grid`` (:func:`open_nav_grid`) less the cells each closed door blocks (``open_doors``: objectId -> open;
+    a door it does not name is open; :func:`closed_door_cells`). A grid with no closed door is returned as it is."""
+    closed = [d for d in doors(spec) if not open_doors.get(d.object_id, True)]
+    if not closed:
+        return grid
+    blocked = set().union(*(closed_door_cells(grid, spec, d.object_id, radius) for d in closed))
+    return NavGrid(grid.step, tuple(c for c in grid.cells if c not in blocked))
+
+
+def closed_door_cells(grid: NavGrid, spec: SceneSpec, door_id: str, radius: float = AGENT_RADIUS) -> frozenset:
+    """The cells of ``grid`` that door ``door_id`` takes when it is closed: those of its door way's passage and
+    those less than ``radius`` from its closed leaf."""
+    door = spec.instance(door_id)
+    points = grid.points
+    r = leaf_rect(door, False)
+    dx = np.maximum(np.maximum(r.x0 - points[:, 0], points[:, 0] - r.x1), 0.0)
+    dy = np.maximum(np.maximum(r.y0 - points[:, 1], points[:, 1] - r.y1), 0.0)
+    taken = np.hypot(dx, dy) < radius
+    way = doorway_of(spec, door_id)
+    if way is not None:
+        x0, y0, x1, y1 = way.rect
+        taken |= ((points[:, 0] >= x0 - 1e-9) & (points[:, 0] <= x1 + 1e-9) & (points[:, 1] >= y0 - 1e-9)
+                  & (points[:, 1] <= y1 + 1e-9))
+    return frozenset(c for c, t in zip(grid.cells, taken, strict=True) if t)

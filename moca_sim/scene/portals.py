@@ -6,12 +6,15 @@ directions that pass both of its jambs' openings (the room's and its neighbour's
 directions narrows through each door way in turn (the classic portal test, in 2D). What is
 returned is a superset of what a camera there can see (heights are ignored), so hiding every
 other room changes no pixel of a frame, and a frame of a house costs about what its visible
-rooms cost.
+rooms cost. A door way whose door is shut (``closed``: the doors' objectIds) is a wall to sight: its
+leaf and frame close every line through it (:mod:`moca_sim.catalog.shapes.doors`), so what stands in the
+room beyond cannot show; the walls lining the passage still may, in the gaps beside the leaf.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Collection
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,12 +29,13 @@ TAU = 2 * math.pi
 @dataclass(frozen=True)
 class Portal:
     """One way through a door way: from room ``src`` into room ``dst`` past two openings (segment pairs), the
-    one in ``src``'s wall first."""
+    one in ``src``'s wall first; ``door`` the objectId of the door in the door way (None: none)."""
 
     src: int
     dst: int
     openings: tuple[tuple[tuple[float, float], tuple[float, float]], ...]
     rect: tuple[float, float, float, float]
+    door: str | None = None
 
 
 def portals(spec: SceneSpec) -> list[Portal]:
@@ -41,7 +45,7 @@ def portals(spec: SceneSpec) -> list[Portal]:
     for door in spec.doorways:
         a, b = (names.index(r) for r in door.rooms)
         openings = (door.side_a, door.side_b)
-        out += [Portal(a, b, openings, door.rect), Portal(b, a, openings[::-1], door.rect)]
+        out += [Portal(a, b, openings, door.rect, door.door), Portal(b, a, openings[::-1], door.rect, door.door)]
     return out
 
 
@@ -57,13 +61,14 @@ def rooms_at(spec: SceneSpec, x: float, y: float) -> set[int]:
 
 
 def visible_rooms(spec: SceneSpec, x: float, y: float, arc: tuple[float, float] = FULL,
-                  ways: list[Portal] | None = None) -> frozenset[int]:
+                  ways: list[Portal] | None = None, closed: Collection[str] = ()) -> frozenset[int]:
     """The rooms of a house whose walls can be seen from ``(x, y)`` looking along ``arc`` (see :func:`sight`)."""
-    return sight(spec, x, y, arc, ways)[0]
+    return sight(spec, x, y, arc, ways, closed)[0]
 
 
 def sight(spec: SceneSpec, x: float, y: float, arc: tuple[float, float] = FULL,
-          ways: list[Portal] | None = None) -> tuple[frozenset[int], dict[int, list[tuple[float, float]]]]:
+          ways: list[Portal] | None = None,
+          closed: Collection[str] = ()) -> tuple[frozenset[int], dict[int, list[tuple[float, float]]]]:
     """The rooms of a house that can be seen from ``(x, y)`` looking along the directions in ``arc``
     (radians, counter-clockwise from +x, ``lo <= hi``; :data:`FULL` for every direction).
 
@@ -71,8 +76,9 @@ def sight(spec: SceneSpec, x: float, y: float, arc: tuple[float, float] = FULL,
     what stands in it may be seen. The rooms the point lies in always count, with all of ``arc``;
     from each, a direction that passes a door way's first opening sees the next room's walls
     (they line the passage), and the directions that pass both openings (:func:`portals`, or
-    ``ways`` computed once) see into that room and go on through it to the ones beyond. A point
-    nowhere in the house sees every room along every direction.
+    ``ways`` computed once) see into that room and go on through it to the ones beyond; none passes a
+    door way whose door is shut (its objectId in ``closed``), though the passage's walls still show in the
+    gaps beside its leaf. A point nowhere in the house sees every room along every direction.
     """
     ways = portals(spec) if ways is None else ways
     start = rooms_at(spec, x, y)
@@ -96,6 +102,8 @@ def sight(spec: SceneSpec, x: float, y: float, arc: tuple[float, float] = FULL,
                 through = None if near is None else _intersect(near, _arc(x, y, a1, b1))
             if near is None:
                 continue
+            if way.door is not None and way.door in closed:
+                through = None  # the shut leaf: the passage's walls show beside it, nothing beyond
             seen.add(way.dst)  # past its own opening: the passage, lined by the next room's walls, is in sight
             if through is not None:  # past both: the room beyond, and what lies beyond it
                 arcs.setdefault(way.dst, []).append(through)

@@ -54,9 +54,10 @@ def settle(model: mujoco.MjModel, data: mujoco.MjData, max_time: float = 3.0, to
 
 def build_settled(spec):
     """Build ``spec`` (a SceneSpec) and settle it: returns (BuiltScene, MjData, SettleReport)."""
-    from moca_sim.scene.builder import build_scene
+    from moca_sim.scene.builder import build_scene, set_initial_joints
 
     built = build_scene(spec)
     data = mujoco.MjData(built.model)
+    set_initial_joints(built, data)
     mujoco.mj_forward(built.model, data)
     return built, data, settle(built.model, data)

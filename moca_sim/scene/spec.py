@@ -7,7 +7,9 @@ names a SceneSpec and its hash can always be rebuilt exactly.
 A room is version 1. A house (:mod:`moca_sim.scene.house`) is version 2: the same fields, its
 ``room_type`` is ``"House"``, ``rooms`` lists each room's name, type and footprint and
 ``doorways`` the passages between them; a room's spec has neither field and is written exactly
-as version 1 always was (the same bytes, the same hash).
+as version 1 always was (the same bytes, the same hash). Version 3 is a house whose door ways may
+hold a door (``Doorway.door``, the objectId of a ``Door`` fixture standing in the passage); a door
+way without one is written as in version 2, so a version-2 house reads back to the same bytes.
 
 Coordinates: metres, z up, the room's floor at z = 0. Yaw in degrees about +z; an instance's
 local front (+y) points along (−sin yaw, cos yaw).
@@ -30,11 +32,16 @@ from moca_sim.errors import InvalidValueError, SpecError
 
 #: The version of a single room's spec (no ``rooms``, no ``doorways``), unchanged since it was first written.
 ROOM_SPEC_VERSION = 1
-#: The version of a house's spec: version 1's fields plus ``rooms`` and ``doorways``.
-HOUSE_SPEC_VERSION = 2
+#: The first version of a house's spec: version 1's fields plus ``rooms`` and ``doorways``.
+HOUSE_V2 = 2
+#: The version of a house's spec this moca_sim writes: version 2's, its door ways naming their doors
+#: (``Doorway.door``).
+HOUSE_SPEC_VERSION = 3
 #: The newest version this moca_sim writes; it reads every version in :data:`SPEC_VERSIONS`.
 SPEC_VERSION = HOUSE_SPEC_VERSION
-SPEC_VERSIONS = (ROOM_SPEC_VERSION, HOUSE_SPEC_VERSION)
+SPEC_VERSIONS = (ROOM_SPEC_VERSION, HOUSE_V2, HOUSE_SPEC_VERSION)
+#: The class of a door in a house's door way (:data:`moca_sim.catalog.table.HOUSE_CLASSES`).
+DOOR_CLASS = "Door"
 #: A house's ``room_type``; its rooms have the types in :data:`HOUSE_ROOM_TYPES`.
 HOUSE = "House"
 #: The types a room of a house may have: ALFRED's four and a hallway.
@@ -121,12 +128,14 @@ class Doorway:
     """A passage between two rooms of a house through the openings in their walls.
 
     ``side_a`` and ``side_b`` are the opening's two jambs on the footprint edge of ``rooms[0]``
-    and of ``rooms[1]``; the passage's floor is the rectangle they span.
+    and of ``rooms[1]``; the passage's floor is the rectangle they span. ``door`` is the objectId of the
+    door that stands in the passage (a ``Door`` fixture, version 3), None for an open door way.
     """
 
     rooms: tuple[str, str]
     side_a: tuple[tuple[float, float], tuple[float, float]]
     side_b: tuple[tuple[float, float], tuple[float, float]]
+    door: str | None = None
 
     @property
     def rect(self) -> tuple[float, float, float, float]:
@@ -167,15 +176,19 @@ class SceneSpec:
 
     @property
     def is_house(self) -> bool:
-        """Whether this is a house of rooms (version 2) rather than one room."""
+        """Whether this is a house of rooms (version 2 or 3) rather than one room."""
         return bool(self.rooms)
 
     def to_json(self) -> str:
         """The canonical JSON text: the same scene always gives the same bytes (a room's has no ``rooms`` or
-        ``doorways``: the bytes version 1 always had)."""
+        ``doorways``: the bytes version 1 always had; a door way without a door has no ``door``: the bytes
+        version 2 had)."""
         data = dataclasses.asdict(self)
         if not self.rooms and not self.doorways:
             del data["rooms"], data["doorways"]
+        for door in data.get("doorways", ()):
+            if door["door"] is None:
+                del door["door"]
         return json.dumps(data, sort_keys=True, indent=1)
 
     def hash(self) -> str:
@@ -227,10 +240,15 @@ class SceneSpec:
         if version == ROOM_SPEC_VERSION:
             for key in ("rooms", "doorways"):
                 if key in data:
-                    raise SpecError(key, f"is a field of a house (version {HOUSE_SPEC_VERSION}), not of a room "
-                                    f"(version {ROOM_SPEC_VERSION})")
+                    raise SpecError(key, f"is a field of a house (version {HOUSE_V2} or {HOUSE_SPEC_VERSION}), not "
+                                    f"of a room (version {ROOM_SPEC_VERSION})")
         elif not data.get("rooms"):
-            raise SpecError("rooms", f"a house (version {HOUSE_SPEC_VERSION}) must list its rooms")
+            raise SpecError("rooms", f"a house (version {version}) must list its rooms")
+        if version == HOUSE_V2:
+            for k, door in enumerate(data.get("doorways") or ()):
+                if isinstance(door, dict) and "door" in door:
+                    raise SpecError(f"doorways[{k}].door", f"doors are a field of version {HOUSE_SPEC_VERSION}, "
+                                    f"not of version {HOUSE_V2}")
         spec = _load(SceneSpec, data, "")
         spec.check()
         return spec
@@ -278,7 +296,8 @@ class SceneSpec:
 
     def _check_house(self) -> None:
         """Check the rooms (unique names, known types, footprints within the house's) and the doorways
-        (between two of its rooms, openings of positive width)."""
+        (between two of its rooms, openings of positive width, a door that is a Door standing in the passage
+        and in no other door way)."""
         names: set[str] = set()
         for k, room in enumerate(self.rooms):
             where = f"rooms[{k}]"
@@ -305,6 +324,21 @@ class SceneSpec:
                 a, b = getattr(door, side)
                 if math.dist(a, b) <= 0:
                     raise SpecError(f"{where}.{side}", f"the opening has no width: {list(a)} to {list(b)}")
+            if door.door is not None:
+                self._check_door(door, where, {d.door for d in self.doorways[:k]})
+
+    def _check_door(self, door: Doorway, where: str, before: set[str | None]) -> None:
+        """A door way's door: a fixture of class :data:`DOOR_CLASS` standing in its passage, no other door way's."""
+        found = next((f for f in self.fixtures if f.object_id == door.door), None)
+        if found is None or found.object_type != DOOR_CLASS:
+            raise SpecError(f"{where}.door", f"{door.door!r} is not the objectId of a {DOOR_CLASS} among the fixtures")
+        if door.door in before:
+            raise SpecError(f"{where}.door", f"{door.door!r} is the door of another door way too")
+        x0, y0, x1, y1 = door.rect
+        x, y, _ = found.pos
+        if not (x0 - EDGE_TOL <= x <= x1 + EDGE_TOL and y0 - EDGE_TOL <= y <= y1 + EDGE_TOL):
+            raise SpecError(f"{where}.door", f"{door.door!r} stands at ({x}, {y}), outside the door way's passage "
+                            f"{[x0, y0, x1, y1]}")
 
     def _check_instance(self, inst: Instance, where: str, ids: set[str]) -> None:
         """Check one fixture or object; ``ids`` are the objectIds before it."""

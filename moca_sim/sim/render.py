@@ -16,6 +16,7 @@ import numpy as np
 from moca_sim.errors import InvalidValueError, RenderingError
 from moca_sim.gl import offscreen_failure_hint
 from moca_sim.scene.builder import GROUP_CEILING, BuiltScene
+from moca_sim.scene.doors import SHUT_TOLERANCE, doors
 from moca_sim.scene.geometry import footprint
 from moca_sim.scene.portals import FULL, boxes_in_sight, portals, rooms_at, sight
 from moca_sim.scene.spec import SceneSpec, room_at
@@ -65,7 +66,9 @@ class RoomCulling:
     carried into the hallway is drawn there). The lights of rooms it does not see into are left out
     (walls would stop their light; MuJoCo's passes through walls), and if more lights remain than
     MuJoCo draws (:data:`MAX_GL_LIGHTS`), the directional ones, then those of the camera's room,
-    then the nearest are kept, so that the room the camera is in is always lit.
+    then the nearest are kept, so that the room the camera is in is always lit. A door way whose door
+    stands shut in the frame's ``MjData`` (within :data:`~moca_sim.scene.doors.SHUT_TOLERANCE` of closed)
+    hides what lies behind it, as a wall does; the doors themselves are always drawn.
     While a frame's scene is made, culled geoms are moved to :data:`GROUP_CULLED` and culled lights
     switched off; afterwards the model is as it was.
     """
@@ -78,7 +81,14 @@ class RoomCulling:
         self.geom_instance = built.geom_instance
         self.light_room = built.light_room
         self.directional = model.light_type == mujoco.mjtLightType.mjLIGHT_DIRECTIONAL
-        self.inst_room = np.array([room_at(spec, *inst.pos[:2]) for inst in spec.instances], dtype=np.int64)
+        door_ids = {d.object_id for d in doors(spec)}
+        # a door stands between two rooms: drawn whichever of them is in sight (room −1: always)
+        self.inst_room = np.array([-1 if inst.object_id in door_ids else room_at(spec, *inst.pos[:2])
+                                   for inst in spec.instances], dtype=np.int64)
+        door_joints = [j for j in built.joints if j.object_id in door_ids]
+        self.door_ids = [j.object_id for j in door_joints]
+        self.door_qpos = np.array([j.qpos_adr for j in door_joints], dtype=np.int64)
+        self.door_shut_at = np.array([j.range[0] for j in door_joints], dtype=float)
         moving = {j.object_id for j in built.joints}
         boxes = []
         for inst in spec.instances:
@@ -98,17 +108,26 @@ class RoomCulling:
         self._static: dict[tuple, tuple] = {}
 
     @staticmethod
-    def _key(view: View, fovy: float, aspect: float) -> tuple:
-        return (round(view.eye[0], 4), round(view.eye[1], 4), round(view.yaw, 3), round(view.pitch, 3), fovy, aspect)
+    def _key(view: View, fovy: float, aspect: float, shut: frozenset[str]) -> tuple:
+        return (round(view.eye[0], 4), round(view.eye[1], 4), round(view.yaw, 3), round(view.pitch, 3), fovy, aspect,
+                shut)
 
-    def sight(self, view: View, fovy: float, aspect: float):
-        """(rooms the camera is in, rooms whose walls it may see, arcs along which it sees into each room)."""
-        key = self._key(view, fovy, aspect)
+    def shut(self, data: mujoco.MjData) -> frozenset[str]:
+        """The doors whose leaves stand shut in ``data``."""
+        if not len(self.door_qpos):
+            return frozenset()
+        closed = np.abs(data.qpos[self.door_qpos] - self.door_shut_at) < SHUT_TOLERANCE
+        return frozenset(d for d, c in zip(self.door_ids, closed, strict=True) if c)
+
+    def sight(self, view: View, fovy: float, aspect: float, shut: frozenset[str] = frozenset()):
+        """(rooms the camera is in, rooms whose walls it may see, arcs along which it sees into each room), the
+        doors in ``shut`` closed."""
+        key = self._key(view, fovy, aspect, shut)
         if key not in self._sight:
             if len(self._sight) > 4096:
                 self._sight.clear()
             x, y = view.eye[:2]
-            walls, arcs = sight(self.spec, x, y, frustum_arc(view, fovy, aspect), self.ways)
+            walls, arcs = sight(self.spec, x, y, frustum_arc(view, fovy, aspect), self.ways, shut)
             self._sight[key] = (frozenset(rooms_at(self.spec, x, y)), walls, arcs)
         return self._sight[key]
 
@@ -122,11 +141,12 @@ class RoomCulling:
     def hidden(self, data: mujoco.MjData, view: View, fovy: float, aspect: float) -> tuple[np.ndarray, np.ndarray]:
         """The geoms a frame from ``view`` need not draw (a boolean per geom) and the rooms whose lights light it
         (a boolean per room, then True for the house's own, room −1): those it sees into."""
-        key = self._key(view, fovy, aspect)
+        shut = self.shut(data)
+        key = self._key(view, fovy, aspect, shut)
         if key not in self._static:
             if len(self._static) > 256:
                 self._static.clear()
-            _, walls, arcs = self.sight(view, fovy, aspect)
+            _, walls, arcs = self.sight(view, fovy, aspect, shut)
             rooms = np.zeros(len(self.rects) + 1, dtype=bool)  # the last entry: room −1, the house's own
             rooms[list(walls)] = True
             rooms[-1] = True
@@ -139,7 +159,7 @@ class RoomCulling:
             self._static[key] = (lit, seen, np.where(self.shell, rooms[self.geom_room], True))
         lit, seen, shell_visible = self._static[key]
         if len(self.free):
-            _, _, arcs = self.sight(view, fovy, aspect)
+            _, _, arcs = self.sight(view, fovy, aspect, shut)
             seen = seen.copy()
             xy = data.xpos[self.free_roots, :2]
             boxes = np.c_[xy - self.free_reach[:, None], xy + self.free_reach[:, None]]
@@ -152,7 +172,7 @@ class RoomCulling:
         """Within the block, what the camera cannot see is hidden and the lights of rooms it does not see into
         are off."""
         hide, rooms = self.hidden(data, view, fovy, aspect)
-        here = self.sight(view, fovy, aspect)[0]
+        here = self.sight(view, fovy, aspect, self.shut(data))[0]
         groups, active = model.geom_group.copy(), model.light_active.copy()
         model.geom_group[hide] = GROUP_CULLED
         lit = np.flatnonzero(active.astype(bool) & rooms[self.light_room])

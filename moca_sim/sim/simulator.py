@@ -2,7 +2,9 @@
 
 ``step`` takes an action name and, for interactions, a boolean mask (ALFRED's rule) or an
 objectId (for experts and scripted tests), and returns an :class:`Event` with the RGB frame,
-``last_action_success`` and ``error_message``. Depth, instance segmentation and metadata of the
+``last_action_success`` and ``error_message``. In a house, ``grid`` follows its doors: a door opened or closed
+(by mask, as a cabinet's) or stood open or shut (:meth:`Simulator.set_doors`) changes where the agent can
+stand, ``open_grid`` is the grid with every door open. Depth, instance segmentation and metadata of the
 current state are computed only when asked for (``depth()``, ``instance_segmentation()``,
 ``metadata()``), so plain navigation costs one render.
 """
@@ -21,10 +23,10 @@ import numpy as np
 
 from moca_sim.catalog import get_class
 from moca_sim.catalog.classes import alfred_tables
-from moca_sim.errors import InvalidValueError, MocaSimError, check_choice
-from moca_sim.scene import build_nav_grid
-from moca_sim.scene.builder import MAX_FRAME, BuiltScene, build_scene
-from moca_sim.scene.navgrid import NavGrid
+from moca_sim.errors import InvalidValueError, MocaSimError, UnknownNameError, check_choice
+from moca_sim.scene.builder import MAX_FRAME, BuiltScene, build_scene, set_initial_joints
+from moca_sim.scene.doors import doors
+from moca_sim.scene.navgrid import NavGrid, closed_door_cells, open_nav_grid, with_doors
 from moca_sim.scene.settle import settle
 from moca_sim.scene.spec import SceneSpec
 from moca_sim.sim import effects
@@ -123,7 +125,7 @@ class Simulator:
     ``with``) to release their GL contexts.
 
     The simulator owns all the state of the world: the scene (``spec``, ``built``, ``data``,
-    ``grid``), the episode (``pose``, ``states``, what the hand holds, ``steps``, ``finished``) and
+    ``grid``, ``open_grid``), the episode (``pose``, ``states``, what the hand holds, ``steps``, ``finished``) and
     what is derived from the current state (frames, distances, metadata), which any change
     invalidates. The effects of interactions (:mod:`moca_sim.sim.effects`) change it through the
     methods below (:meth:`grasp`, :meth:`release`, :meth:`state_changed`, ...), never its fields.
@@ -137,7 +139,10 @@ class Simulator:
         self.spec: SceneSpec | None = None
         self.built: BuiltScene | None = None
         self.data: mujoco.MjData | None = None
+        #: Where the agent can stand now (the doors as they are) and where it could with every door open.
         self.grid: NavGrid | None = None
+        self.open_grid: NavGrid | None = None
+        self._doors: tuple[str, ...] = ()
         self.renderer: SceneRenderer | None = None
         self._probe: SceneRenderer | None = None  # half-size, for segmentation_from
         self._agent_geom = self._agent_mocap = -1
@@ -180,7 +185,10 @@ class Simulator:
         self.built = None  # until the new scene stands, there is none to step in
         self._load(spec)
         settle(self.built.model, self.data)
-        self.grid = build_nav_grid(spec)
+        self.open_grid = open_nav_grid(spec)
+        self._doors = tuple(d.object_id for d in doors(spec))
+        self.states = StateTable(self.built)
+        self._refresh_grid()
         if not self.grid.cells:
             raise InvalidValueError(f"scene {spec.scene_id} has no standable floor")
         if pose is None:
@@ -189,7 +197,6 @@ class Simulator:
         elif pose.cell not in self.grid:
             raise InvalidValueError(f"agent cell {pose.cell} is not on the navigation grid of {spec.scene_id}")
         self.pose = pose
-        self.states = StateTable(self.built)
         self._held, self._riders = None, {}
         self.finished = False
         self.steps = 0
@@ -203,6 +210,7 @@ class Simulator:
         self.built = build_scene(spec, extend=extend, merge_static=self.config.merge_static)
         model = self.built.model
         self.data = mujoco.MjData(model)
+        set_initial_joints(self.built, self.data)
         mujoco.mj_forward(model, self.data)
         if self._arm is not None:  # arm mode hook
             self._arm.attach()
@@ -294,6 +302,42 @@ class Simulator:
         self.state_changed()
         self._place_agent()
         return self._event("Teleport", True, "")
+
+    @property
+    def doors(self) -> tuple[str, ...]:
+        """The objectIds of the scene's doors (a house's, in its door ways; none in a room)."""
+        return self._doors
+
+    def door_states(self) -> dict[str, bool]:
+        """Whether each door is open now (objectId -> open)."""
+        return {d: self.states[d].isOpen for d in self._doors}
+
+    def set_doors(self, states: bool | Mapping[str, bool]) -> None:
+        """Stand doors open or closed at once, without physics (for experts, environments and scripted tests; not
+        an agent action): every door as ``states`` says when it is a bool, else those it names (objectId -> open).
+        The grid follows. A door that would close on the agent (its cell among those the closed door takes) is
+        refused, and nothing changes."""
+        wanted = dict.fromkeys(self._doors, states) if isinstance(states, bool) else dict(states)
+        unknown = sorted(set(wanted) - set(self._doors))
+        if unknown:
+            raise UnknownNameError("door", unknown[0], self._doors)
+        for door, is_open in wanted.items():
+            if not is_open and self.pose.cell in closed_door_cells(self.open_grid, self.spec, door):
+                raise InvalidValueError(f"{door} cannot close: the agent stands in its way at cell {self.pose.cell}")
+        model, data = self.built.model, self.data
+        for j in self.built.joints:
+            if j.object_id in wanted:
+                data.qpos[j.qpos_adr] = data.ctrl[j.actuator_id] = j.range[1] if wanted[j.object_id] else j.range[0]
+                data.qvel[j.dof_adr] = 0.0
+        for door, is_open in wanted.items():
+            self.states[door].isOpen = bool(is_open)
+        mujoco.mj_forward(model, data)
+        self._refresh_grid()
+        self.state_changed()
+
+    def _refresh_grid(self) -> None:
+        """The grid of the doors as they are now: the open grid less what each closed door takes."""
+        self.grid = with_doors(self.open_grid, self.spec, self.door_states())
 
     # --- observation -------------------------------------------------------------------------
     def rgb(self) -> np.ndarray:
@@ -419,7 +463,13 @@ class Simulator:
             dist = self.distances()[self.built.instance_index(object_id)]
             if dist > self.config.visibility_distance:
                 return self._event(action, False, f"{object_id} is too far away ({dist:.2f} m)", object_id)
+        door = object_id in self._doors
+        if (door and action == "CloseObject" and self.states[object_id].isOpen
+                and self.pose.cell in closed_door_cells(self.open_grid, self.spec, object_id)):
+            return self._event(action, False, f"{object_id} cannot close: the agent stands in its way", object_id)
         ok, err = effects.apply(self, action, object_id) if self._arm is None else self._arm.apply(action, object_id)
+        if door and ok:  # a door that opened or closed changes where the agent can stand
+            self._refresh_grid()
         self.state_changed()
         return self._event(action, ok, err, object_id)
 

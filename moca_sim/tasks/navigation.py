@@ -5,9 +5,14 @@ A :class:`NavigationEpisode` is plain data: the scene, the start pose, the goal 
 room, the grid cells that count as reaching it), the success radius and the reference path, the
 shortest path on the grid from the start to the goal (fewest moves, then fewest turns; ties broken
 in a fixed order). :func:`sample_navigation_episode` draws one as a pure function of the scene and a
-seed. Instructions for an episode are written by :mod:`moca_sim.language.route` (R2R- and
-REVERIE-like) and :mod:`moca_sim.dialog.history` (a CVDN-like dialog start), its metrics computed
-by :mod:`moca_sim.eval.metrics`.
+seed. In a house, the path may pass doors that are shut at the start: it is the shortest on the grid
+with every door open (:func:`~moca_sim.scene.navgrid.open_nav_grid`; opening a door costs one action,
+not a detour), and the episode records where it opens each (``doors``): the reference actions face
+the door and ``OpenObject`` it (:data:`OPEN_DOOR`, stepped by :func:`step_navigation` with
+:func:`ahead_mask`, through ALFRED's mask rule as every interaction is) before the move through it.
+Instructions for an episode are written by :mod:`moca_sim.language.route` (R2R- and REVERIE-like)
+and :mod:`moca_sim.dialog.history` (a CVDN-like dialog start), its metrics computed by
+:mod:`moca_sim.eval.metrics`.
 
 Where a position is, as a room, is :func:`room_at`'s one answer: a single room's type, or in a
 house (several rooms on one grid) the room whose footprint holds it; everything that names rooms
@@ -20,21 +25,26 @@ import heapq
 import json
 import math
 from collections import deque
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import asdict, dataclass
 from numbers import Integral
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from moca_sim.catalog import ROOM_TYPES, get_class
 from moca_sim.errors import InvalidValueError, check_choice
 from moca_sim.scene.geometry import footprint
-from moca_sim.scene.navgrid import NavGrid, build_nav_grid
+from moca_sim.scene.doors import door_states, doors
+from moca_sim.scene.navgrid import NavGrid, closed_door_cells, open_nav_grid, with_doors
 from moca_sim.scene.spec import Instance, SceneSpec, inside_polygon
 from moca_sim.sim.agent import AgentPose
 from moca_sim.tasks.family import TaskFamily, TaskType, register
 from moca_sim.tasks.goals import GoalState
 from moca_sim.tasks.types import Task
+
+if TYPE_CHECKING:
+    from moca_sim.sim.simulator import Event, Simulator
 
 Cell = tuple[int, int]
 #: A room lookup: the room type at a floor position (metres) of a scene.
@@ -54,6 +64,24 @@ MIN_DISTANCE = 1.5
 TRIES = 50
 #: Kinds of instances that can be a goal or a hint: things one walks to (not parts, not walls).
 GOAL_KINDS = ("object", "fixture", "appliance")
+#: The action a navigation path opens a shut door with: ALFRED's ``OpenObject`` on what fills the middle of the
+#: view (:func:`ahead_mask`), which is the door when the agent faces it from the cell before its door way.
+OPEN_DOOR = "OpenObject"
+
+
+def ahead_mask(height: int, width: int) -> np.ndarray:
+    """The interaction mask of a navigation :data:`OPEN_DOOR`: the middle third of the frame (rows and columns)."""
+    mask = np.zeros((height, width), dtype=bool)
+    mask[height // 3: height - height // 3, width // 3: width - width // 3] = True
+    return mask
+
+
+def step_navigation(sim: Simulator, action: str) -> Event:
+    """Take one action of a navigation path in ``sim``: :data:`OPEN_DOOR` as ALFRED's ``OpenObject`` with
+    :func:`ahead_mask` (the simulator's mask rule picks the target), any other as it is."""
+    if action == OPEN_DOOR:
+        return sim.step(OPEN_DOOR, mask=ahead_mask(sim.config.height, sim.config.width))
+    return sim.step(action)
 
 
 def room_at(spec: SceneSpec, point: tuple[float, float]) -> str:
@@ -158,27 +186,47 @@ def shortest_path(grid: NavGrid, start: Cell, rotation: int, goal_cells: Iterabl
     raise AssertionError("unreachable")  # pragma: no cover - hops says a path exists
 
 
-def path_actions(path: list[Cell] | tuple[Cell, ...], rotation: int) -> list[str]:
+def path_actions(path: list[Cell] | tuple[Cell, ...], rotation: int, opens: Iterable[int] = ()) -> list[str]:
     """The navigation actions that walk ``path`` from its first cell facing ``rotation``: at each
-    move, ``RotateLeft``/``RotateRight`` to face the next cell (right for a half turn), then ``MoveAhead``."""
+    move, ``RotateLeft``/``RotateRight`` to face the next cell (right for a half turn), then ``MoveAhead``;
+    before each move ``k`` in ``opens`` (from ``path[k]`` to ``path[k + 1]``), facing it, :data:`OPEN_DOOR`."""
+    opens = set(opens)
     actions: list[str] = []
-    for a, b in zip(path, path[1:]):
+    for k, (a, b) in enumerate(zip(path, path[1:])):
         h = heading(a, b)
         d = (h - rotation) % 360
         actions += {0: [], 90: ["RotateRight"], 180: ["RotateRight", "RotateRight"], 270: ["RotateLeft"]}[d]
+        if k in opens:
+            actions.append(OPEN_DOOR)
         actions.append("MoveAhead")
         rotation = h
     return actions
 
 
-def path_poses(path: list[Cell] | tuple[Cell, ...], rotation: int) -> list[AgentPose]:
+def path_poses(path: list[Cell] | tuple[Cell, ...], rotation: int, opens: Iterable[int] = ()) -> list[AgentPose]:
     """The agent's pose before the first of :func:`path_actions` and after each."""
     pose = AgentPose(tuple(path[0]), rotation)
     out = [pose]
-    for action in path_actions(path, rotation):
+    for action in path_actions(path, rotation, opens):
         pose = pose.after(action)
         out.append(pose)
     return out
+
+
+def door_openings(spec: SceneSpec, grid: NavGrid, path: list[Cell] | tuple[Cell, ...],
+                  open_doors: Mapping[str, bool] | None = None) -> tuple[tuple[int, str], ...]:
+    """Where a walk along ``path`` (cells of ``grid``, the grid with every door open) must open a door that is
+    shut: ``(k, objectId)`` for each move ``k`` into a cell that a still-shut door takes
+    (:func:`~moca_sim.scene.navgrid.closed_door_cells`), the doors as ``open_doors`` says at the start (else as
+    the spec says); none in a room."""
+    states = door_states(spec, open_doors)
+    shut = {d.object_id: closed_door_cells(grid, spec, d.object_id) for d in doors(spec) if not states[d.object_id]}
+    out = []
+    for k, cell in enumerate(path[1:]):
+        for door in [d for d, cells in shut.items() if tuple(cell) in cells]:
+            out.append((k, door))
+            del shut[door]
+    return tuple(out)
 
 
 @dataclass(frozen=True)
@@ -189,7 +237,8 @@ class NavigationEpisode:
     room the goal is in (a region goal's region); ``goal_cells`` the cells that count as the goal
     (an object's: the cell one stands by it at; a region's: all its cells); ``path`` the reference
     shortest path from ``start_cell`` to a goal cell; ``hint_object_id`` the instance a dialog's
-    target hint names (the goal, or a thing in the goal region); ``success_radius`` in metres.
+    target hint names (the goal, or a thing in the goal region); ``success_radius`` in metres; ``doors`` the
+    doors shut at the start that the path opens, ``(k, objectId)``: before move ``k`` (:func:`door_openings`).
     """
 
     episode_id: str
@@ -206,6 +255,7 @@ class NavigationEpisode:
     path: tuple[Cell, ...]
     success_radius: float
     hint_object_id: str | None
+    doors: tuple[tuple[int, str], ...] = ()
 
     @property
     def start(self) -> AgentPose:
@@ -219,23 +269,28 @@ class NavigationEpisode:
 
     @property
     def reference_actions(self) -> list[str]:
-        """The reference path as actions (:func:`path_actions`), without ``Stop``."""
-        return path_actions(self.path, self.start_rotation)
+        """The reference path as actions (:func:`path_actions`, the doors opened on the way), without ``Stop``."""
+        return path_actions(self.path, self.start_rotation, [k for k, _ in self.doors])
 
     @property
     def reference_poses(self) -> list[AgentPose]:
-        """The poses along the reference path (:func:`path_poses`)."""
-        return path_poses(self.path, self.start_rotation)
+        """The poses along the reference path (:func:`path_poses`): before its first action and after each."""
+        return path_poses(self.path, self.start_rotation, [k for k, _ in self.doors])
 
     def to_json(self) -> str:
-        return json.dumps(asdict(self), sort_keys=True)
+        """The episode as JSON (``doors`` only where the path opens one: a room's episode is written as before)."""
+        data = asdict(self)
+        if not self.doors:
+            del data["doors"]
+        return json.dumps(data, sort_keys=True)
 
     @staticmethod
     def from_json(text: str) -> NavigationEpisode:
         data = json.loads(text)
         cells = lambda v: tuple(tuple(c) for c in v)  # noqa: E731
         return NavigationEpisode(**{**data, "start_cell": tuple(data["start_cell"]),
-                                    "goal_cells": cells(data["goal_cells"]), "path": cells(data["path"])})
+                                    "goal_cells": cells(data["goal_cells"]), "path": cells(data["path"]),
+                                    "doors": tuple((int(k), str(d)) for k, d in data.get("doors", ()))})
 
 
 @dataclass(frozen=True)
@@ -308,26 +363,31 @@ def _room_cells(spec: SceneSpec, grid: NavGrid, rooms: RoomLookup) -> dict[str, 
 
 def posable_types(spec: SceneSpec, grid: NavGrid | None = None, rooms: RoomLookup = room_at) -> tuple[str, ...]:
     """The navigation task types a scene can pose: object goals wherever there is standable floor, region
-    goals where the grid spans two rooms or more."""
-    grid = build_nav_grid(spec) if grid is None else grid
+    goals where the grid (by default with every door open) spans two rooms or more."""
+    grid = open_nav_grid(spec) if grid is None else grid
     if not grid.cells:
         return ()
     return NAVIGATION_TYPES if len(_room_cells(spec, grid, rooms)) > 1 else NAVIGATION_TYPES[:1]
 
 
 def sample_navigation_episode(spec: SceneSpec, seed: int, task_type: str | None = None, grid: NavGrid | None = None,
-                              rooms: RoomLookup = room_at, min_distance: float = MIN_DISTANCE) -> NavigationEpisode:
+                              rooms: RoomLookup = room_at, min_distance: float = MIN_DISTANCE,
+                              doors: Mapping[str, bool] | None = None) -> NavigationEpisode:
     """Draw a navigation episode in ``spec`` from ``seed`` alone (the same inputs, the same episode).
 
     The type is drawn among :func:`posable_types` unless given; an object goal among
     :func:`goal_instances` that one can stand by (:func:`stand_cell`), a region goal among the rooms
     of the grid; then a start cell at least ``min_distance`` (m, geodesic) from the goal (outside a
-    region goal) and a rotation. ``grid`` defaults to the scene's navigation grid, ``rooms`` to
-    :func:`room_at`. A scene that cannot pose it raises :class:`InvalidValueError` saying why.
+    region goal, and where the agent can stand with the doors as they start) and a rotation; the path
+    opens the shut doors it passes (:func:`door_openings`). ``grid`` defaults to the scene's navigation
+    grid with every door open (:func:`~moca_sim.scene.navgrid.open_nav_grid`; a room's grid), ``doors``
+    (objectId -> open) to the doors as the spec says they start, ``rooms`` to :func:`room_at`. A scene that
+    cannot pose it raises :class:`InvalidValueError` saying why.
     """
     if isinstance(seed, bool) or not isinstance(seed, Integral) or seed < 0:
         raise InvalidValueError(f"seed must be a non-negative integer, got {seed!r}")
-    grid = build_nav_grid(spec) if grid is None else grid
+    grid = open_nav_grid(spec) if grid is None else grid
+    standable = with_doors(grid, spec, door_states(spec, doors))  # where a start may be
     types = posable_types(spec, grid, rooms)
     if task_type is not None:
         check_choice("navigation task type", task_type, NAVIGATION_TYPES)
@@ -355,7 +415,7 @@ def sample_navigation_episode(spec: SceneSpec, seed: int, task_type: str | None 
             goal_room = names[int(rng.integers(len(names)))]
             goal_cells, radius, goal_id = tuple(by_room[goal_room]), REGION_SUCCESS_RADIUS, None
         hops = geodesic_hops(grid, goal_cells)
-        starts = [c for c in grid.cells if c in hops and hops[c] * grid.step >= min_distance]
+        starts = [c for c in standable.cells if c in hops and hops[c] * grid.step >= min_distance]
         if not starts:
             continue
         start = starts[int(rng.integers(len(starts)))]
@@ -366,7 +426,7 @@ def sample_navigation_episode(spec: SceneSpec, seed: int, task_type: str | None 
             episode_id=f"{spec.scene_id}:{kind}:{seed}", task_type=kind, scene_id=spec.scene_id,
             scene_hash=spec.hash(), seed=int(seed), grid_step=grid.step, start_cell=start, start_rotation=rotation,
             goal_object_id=goal_id, goal_room=goal_room, goal_cells=tuple(goal_cells), path=tuple(path),
-            success_radius=radius, hint_object_id=hint)
+            success_radius=radius, hint_object_id=hint, doors=door_openings(spec, grid, path, doors))
     raise InvalidValueError(f"{spec.scene_id} has no {kind} episode with a start {min_distance} m or more from "
                             f"its goal (tried {TRIES} goals)")
 
@@ -387,5 +447,5 @@ def _region_hint(spec: SceneSpec, grid: NavGrid, end: Cell, room: str, room_of: 
 def sample_navigation_episodes(spec: SceneSpec, seeds: Iterable[int], task_type: str | None = None,
                                rooms: RoomLookup = room_at) -> list[NavigationEpisode]:
     """:func:`sample_navigation_episode` for each seed, the grid computed once."""
-    grid = build_nav_grid(spec)
+    grid = open_nav_grid(spec)
     return [sample_navigation_episode(spec, s, task_type, grid, rooms) for s in seeds]

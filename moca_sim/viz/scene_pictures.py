@@ -1,6 +1,7 @@
 """Pictures of a generated scene: a labelled top-down map and a few egocentric views.
 
-A house's map (:func:`house_map`) names each room at its centre.
+A house's map (:func:`house_map`) names each room at its centre and draws each door's leaf where it stands,
+red while shut, green while open (:data:`DOOR_COLOURS`).
 """
 
 from __future__ import annotations
@@ -14,10 +15,13 @@ import mujoco
 import numpy as np
 
 from moca_sim.scene.builder import BuiltScene
+from moca_sim.scene.doors import doors, leaf_corners, shut_doors
 from moca_sim.scene.navgrid import NavGrid
 from moca_sim.sim.render import SceneRenderer, View, top_down_frame
 
 EYE_HEIGHT = 1.5
+#: How the house map draws a door's leaf: shut, open (RGB).
+DOOR_COLOURS = {"shut": (215, 40, 40), "open": (40, 185, 70)}
 
 
 def world_to_topdown(built: BuiltScene, size: int, x: float, y: float) -> tuple[int, int]:
@@ -45,9 +49,11 @@ def room_label(name: str) -> str:
 
 def house_map(renderer: SceneRenderer, data: mujoco.MjData, grid: NavGrid | None = None,
               labels: bool = True) -> np.ndarray:
-    """The top-down view of a house (every room drawn) with the navigation grid and each room's name at its
-    centre, white on a dark outline so that it reads over any floor."""
+    """The top-down view of a house (every room drawn) with the navigation grid, each door's leaf where it
+    stands in ``data`` (:func:`draw_doors`) and each room's name at its centre, white on a dark outline so
+    that it reads over any floor."""
     img = np.ascontiguousarray(top_down_map(renderer, data, grid))
+    draw_doors(img, renderer.built, data)
     if not labels:
         return img
     size = img.shape[0]
@@ -61,6 +67,23 @@ def house_map(renderer: SceneRenderer, data: mujoco.MjData, grid: NavGrid | None
         origin = (col - w // 2, row + h // 2)
         cv2.putText(img, text, origin, cv2.FONT_HERSHEY_SIMPLEX, scale, (20, 20, 20), thick + 2, cv2.LINE_AA)
         cv2.putText(img, text, origin, cv2.FONT_HERSHEY_SIMPLEX, scale, (255, 255, 255), thick, cv2.LINE_AA)
+    return img
+
+
+def draw_doors(img: np.ndarray, built: BuiltScene, data: mujoco.MjData) -> np.ndarray:
+    """Draw on a top-down image (:func:`world_to_topdown`'s) each door's leaf at its hinge's angle in ``data``,
+    in :data:`DOOR_COLOURS` (shut: within :data:`~moca_sim.scene.doors.SHUT_TOLERANCE` of closed) and at least
+    3 pixels wide; returns ``img``."""
+    size = img.shape[0]
+    shut = shut_doors(built, data)
+    angle = {j.object_id: float(data.qpos[j.qpos_adr]) for j in built.joints}
+    thick = max(3, round(size / 200))
+    for door in doors(built.spec):
+        corners = leaf_corners(door, False, angle.get(door.object_id, 0.0))
+        pixels = np.array([world_to_topdown(built, size, x, y) for x, y in corners], dtype=np.int32)
+        colour = DOOR_COLOURS["shut" if door.object_id in shut else "open"]
+        cv2.fillPoly(img, [pixels], colour)
+        cv2.polylines(img, [pixels], True, colour, thick, cv2.LINE_AA)
     return img
 
 

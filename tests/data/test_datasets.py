@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 import torch
 
+from moca_sim.catalog.table import HOUSE_CLASSES
 from moca_sim.data.datasets import (
     ACTION_VOCAB,
     CLASS_VOCAB,
@@ -90,7 +91,10 @@ def dataset(tmp_path: Path) -> Path:
 
 def test_vocabularies_are_alfreds():
     assert ACTION_VOCAB[:3] == ("<<pad>>", "<<seg>>", "<<stop>>") and len(ACTION_VOCAB) == 15
-    assert CLASS_VOCAB[0] == "<<none>>" and list(CLASS_VOCAB[1:]) == sorted(CLASS_VOCAB[1:]) and len(CLASS_VOCAB) == 117
+    # <<none>>, the classes of rooms sorted, then the house-only classes in the order they were added (a door)
+    assert CLASS_VOCAB[0] == "<<none>>" and list(CLASS_VOCAB[1:-1]) == sorted(CLASS_VOCAB[1:-1])
+    assert len(CLASS_VOCAB) == 118
+    assert CLASS_VOCAB[-1:] == HOUSE_CLASSES == ("Door",)
     assert {"Boots", "TeddyBear", "ShowerDoor", "AppleSliced"} <= set(CLASS_VOCAB)   # ALFRED's 108 and the sliced forms
     assert class_of(APPLE) == "Apple" and class_of(SLICE) == "AppleSliced"
 

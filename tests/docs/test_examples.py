@@ -40,6 +40,7 @@ EXAMPLES = {
     ("README.md", "sample_episode("): "test_readme_expert_example",
     ("README.md", "EvalSettings(agent"): "test_readme_evaluation_example",
     ("scenes.md", 'generate_scene("Bedroom", seed=4'): "test_scenes_guide_example",
+    ("scenes.md", "house = generate_house(1, rooms=4)"): "test_scenes_guide_doors_example",
     ("simulator.md", "SimConfig(width=300, height=300)"): "test_simulator_guide_example",
     ("simulator.md", "gym.make("): "test_gymnasium_example",
     ("simulator.md", "def test_a_drawer_opens_and_closes"): "tests/docs/test_scripted_example.py",
@@ -92,6 +93,13 @@ def test_readme_evaluation_example(tmp_path, monkeypatch, capsys):
 def test_scenes_guide_example():
     ns = run(block("scenes.md", 'generate_scene("Bedroom", seed=4'), "scenes.md")
     assert ns["spec"].room_type == "Bedroom"
+
+
+def test_scenes_guide_doors_example(capsys):
+    run(block("scenes.md", "house = generate_house(1, rooms=4)"), "scenes.md")
+    doc = (ROOT / "docs" / "scenes.md").read_text()
+    shown = doc.split("house = generate_house(1, rooms=4)", 1)[1].split("```text\n", 1)[1].split("```", 1)[0]
+    assert capsys.readouterr().out == shown  # prints what the guide says it prints
 
 
 def test_simulator_guide_example(capsys):

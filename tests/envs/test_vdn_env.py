@@ -171,14 +171,14 @@ def test_bad_input_is_named(env, monkeypatch):
     with pytest.raises(InvalidValueError, match=r"cell \(999, 999\) is not on the navigation grid"):
         env.reset(options={"scene": spec, "episode": off})
     goal = episode.goal_cells[0]
-    real = simulator_module.build_nav_grid
+    real = simulator_module.open_nav_grid
 
     def island(s):  # the goal cell cut off from the rest of the grid
         grid = real(s)
         ring = {(goal[0] + di, goal[1] + dj) for di in (-1, 0, 1) for dj in (-1, 0, 1)} - {goal}
         return NavGrid(grid.step, tuple(c for c in grid.cells if c not in ring))
 
-    monkeypatch.setattr(simulator_module, "build_nav_grid", island)
+    monkeypatch.setattr(simulator_module, "open_nav_grid", island)
     with VdnEnv(**SMALL) as e, pytest.raises(InvalidValueError, match="its goal cannot be reached: no path"):
         e.reset(options={"scene": spec, "episode": episode})
     monkeypatch.undo()

@@ -1,4 +1,5 @@
-"""Houses: seeded floor plans of 2–8 rooms joined by door ways, one navigation grid, culled rendering.
+"""Houses: seeded floor plans of 2–8 rooms joined by door ways, one navigation grid, culled rendering (their
+doors: tests/scene/test_doors.py).
 
 A smaller version of ``tools/bench_houses.py`` (40 seeds of each size and split).
 """
@@ -15,6 +16,7 @@ import pytest
 from moca_sim.errors import InvalidValueError, SpecError
 from moca_sim.scene import SceneSpec, build_nav_grid, build_settled, generate_scene
 from moca_sim.scene.house import MAX_ROOMS, MIN_ROOMS, check_house, generate_house
+from moca_sim.scene.navgrid import open_nav_grid
 from moca_sim.scene.portals import FULL, visible_rooms
 from moca_sim.scene.spec import inside_polygon
 from moca_sim.scene.validate import validate
@@ -37,11 +39,11 @@ def _room_of(spec, cell, step=0.25):
                                                                         tol=0.0)), -1)
 
 
-def test_same_inputs_same_bytes_and_a_version_2_spec_that_round_trips():
+def test_same_inputs_same_bytes_and_a_version_3_spec_that_round_trips():
     a, b = generate_house(3, 4, "unseen"), generate_house(3, 4, "unseen")
     assert a.to_json() == b.to_json() and a.hash() == b.hash()
     assert a.hash() != generate_house(4, 4, "unseen").hash() != generate_house(3, 4, "seen").hash()
-    assert a.version == 2 and a.room_type == "House" and a.scene_id == "House4_3_unseen"
+    assert a.version == 3 and a.room_type == "House" and a.scene_id == "House4_3_unseen"
     assert SceneSpec.from_json(a.to_json()).to_json() == a.to_json()
 
 
@@ -82,7 +84,7 @@ def test_floor_plans_of_every_size_join_every_room(rooms):
         for i, a in enumerate(boxes):
             for b in boxes[i + 1:]:
                 assert a[2] <= b[0] or b[2] <= a[0] or a[3] <= b[1] or b[3] <= a[1], (spec.scene_id, a, b)
-        grid = build_nav_grid(spec)
+        grid = open_nav_grid(spec)  # every door open (tests/scene/test_doors.py: shut ones block their door ways)
         report = check_house(spec, grid)
         assert report.ok, (spec.scene_id, report)
         assert {_room_of(spec, c) for c in grid.cells} >= set(range(rooms))
@@ -96,14 +98,14 @@ def test_houses_build_settle_and_are_physically_valid(rooms, seed, split):
     assert not result.penetrating, result.penetrating
     assert not result.below_floor and not result.outside and not result.drifting, result
     assert not result.blocked_joints, result.blocked_joints
-    grid = build_nav_grid(spec)
+    grid = open_nav_grid(spec)
     seen, queue = {grid.cells[0]}, deque([grid.cells[0]])
     while queue:
         for n in grid.neighbours(queue.popleft()):
             if n not in seen:
                 seen.add(n)
                 queue.append(n)
-    assert len(seen) == len(grid.cells)  # one connected component across the house
+    assert len(seen) == len(grid.cells)  # one connected component across the house, its doors open
     assert built.geom_room is not None and set(built.geom_room.tolist()) >= set(range(rooms))
 
 
@@ -121,7 +123,7 @@ def test_a_blocked_door_way_is_reported(house4):
 
 def test_the_agent_walks_from_room_to_room(house4):
     spec = house4[0]
-    grid = build_nav_grid(spec)
+    grid = open_nav_grid(spec)
     start = next(c for c in grid.cells if _room_of(spec, c) == 1)
     goal_room = len(spec.rooms) - 1
     parents, queue = {start: None}, deque([start])
@@ -140,6 +142,7 @@ def test_the_agent_walks_from_room_to_room(house4):
     rotation = {(0, 1): 0, (1, 0): 90, (0, -1): 180, (-1, 0): 270}
     with Simulator(SimConfig(width=48, height=48)) as sim:
         sim.reset(spec, pose=AgentPose(start))
+        sim.set_doors(True)
         for a, b in zip(path, path[1:]):
             sim.teleport(AgentPose(a, rotation[(b[0] - a[0], b[1] - a[1])]))
             event = sim.step("MoveAhead")

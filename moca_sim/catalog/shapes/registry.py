@@ -8,7 +8,8 @@ import numpy as np
 
 from moca_sim.catalog.classes import CLASSES
 from moca_sim.catalog.parts import Shape
-from moca_sim.catalog.shapes import ShapeFn, appliances, food, furniture, household, kitchen, kitchenware, wall
+from moca_sim.catalog.shapes import (ShapeFn, appliances, doors, food, furniture, household, kitchen, kitchenware,
+                                     wall)
 from moca_sim.errors import InvalidValueError, UnknownNameError
 
 
@@ -23,7 +24,8 @@ def _merge(*tables: dict[str, ShapeFn]) -> dict[str, ShapeFn]:
 
 
 SHAPES: dict[str, ShapeFn] = _merge(
-    food.SHAPES, kitchenware.SHAPES, household.SHAPES, appliances.SHAPES, wall.SHAPES, kitchen.SHAPES, furniture.SHAPES
+    food.SHAPES, kitchenware.SHAPES, household.SHAPES, appliances.SHAPES, wall.SHAPES, kitchen.SHAPES, furniture.SHAPES,
+    doors.SHAPES,
 )
 
 
