@@ -103,7 +103,8 @@ class Job:
     done: Path
     after: tuple[str, ...] = ()
     threads: int = 1
-    episodes: int | None = None  # an evaluation is done once its summary has this many episodes
+    episodes: int | None = None  # an evaluation is done once its summary has this many episodes (or trials)
+    count: str = "episodes"  # which of its summary's counts that is: "episodes", or "trials" with none missing
     records: tuple[Path, ...] = ()  # files and folders the records keep (none: a step made again on each machine)
     product: Path | None = None  # what later jobs use (None: its done file)
     then: Callable[[], None] | None = field(default=None, repr=False)  # run in this process once it is done
@@ -113,7 +114,10 @@ class Job:
     def finished(self) -> bool:
         if not self.done.exists():
             return False
-        return self.episodes is None or json.loads(self.done.read_text())["episodes"] >= self.episodes
+        if self.episodes is None:
+            return True
+        summary = json.loads(self.done.read_text())
+        return summary.get(self.count, 0) >= self.episodes and (self.count == "episodes" or not summary["missing"])
 
     def available(self) -> bool:
         """Whether what later jobs use of this one is on this machine."""
@@ -247,7 +251,8 @@ def plan(args: argparse.Namespace) -> list[Job]:
                             "--max-episodes", str(args.subgoal_trials), "--subgoals", "--checkpoint",
                             str(out / "runs" / row.run / "checkpoint.pt"), "--quiet")
                 jobs.append(Job(f"subgoals:{_slug(row.label)}:{split}", argv, folder / "summary.json",
-                                (f"train:{row.run}",), records=_eval_records(folder)))
+                                (f"train:{row.run}",), episodes=args.subgoal_trials, count="trials",
+                                records=(folder / "summary.json", folder / "subgoals.jsonl")))
     return jobs
 
 
@@ -612,8 +617,9 @@ def parser() -> argparse.ArgumentParser:
                    help="perception frames rendered per train trial for the mask generator (default 8)")
     p.add_argument("--episodes", type=int, default=100,
                    help="episodes evaluated per split (default 100; a larger number later adds episodes to the runs)")
-    p.add_argument("--subgoal-trials", type=int, default=12,
-                   help="trials per split whose every subgoal is evaluated, for Seq2Seq and MOCA (default 12)")
+    p.add_argument("--subgoal-trials", type=int, default=100,
+                   help="trials per split whose every subgoal is evaluated, for Seq2Seq and MOCA (default 100: "
+                        "every task type; the first trials of a split are all of one)")
     p.add_argument("--jobs", type=int, default=2, help="commands at once (default 2, one per core)")
     p.add_argument("--doc", default="docs/results.md", help="the table to write (default docs/results.md)")
     p.add_argument("--dry-run", action="store_true",

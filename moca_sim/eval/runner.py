@@ -182,6 +182,7 @@ def evaluate(settings: EvalSettings, out: str | Path, workers: int | None = 1, m
     records = {_key(r): r for r in read_jsonl(log_path) if "error" not in r and _key(r) in wanted}
     summary = summarize_records(settings, [records[j] for j in jobs if j in records])
     summary["missing"] = len(jobs) - len(records)
+    summary["trials"] = len(trials)
     summary["this_run"] = {"episodes": len(todo), "errors": errors, "seconds": round(seconds, 1), "workers": workers,
                            "backend": backend,
                            "episodes_per_minute": round(60 * len(todo) / seconds, 2) if seconds > 0 and todo else 0.0}

@@ -61,6 +61,18 @@ def test_an_evaluation_is_done_only_with_enough_episodes(results, tmp_path):
     assert job.finished()
 
 
+def test_a_subgoal_evaluation_is_done_once_its_trials_all_are(results, tmp_path):
+    job = next(j for j in results.plan(_args(tmp_path)) if j.name.startswith("subgoals:"))
+    assert job.records == (job.done, job.done.parent / "subgoals.jsonl")  # subgoal mode's log
+    job.done.parent.mkdir(parents=True)
+    job.done.write_text(json.dumps({"episodes": 8, "trials": 1, "missing": 0}))  # 8 subgoals of one trial
+    assert not job.finished()
+    job.done.write_text(json.dumps({"episodes": 7, "trials": 2, "missing": 1}))
+    assert not job.finished()
+    job.done.write_text(json.dumps({"episodes": 8, "trials": 2, "missing": 0}))
+    assert job.finished()
+
+
 def test_write_doc_replaces_only_the_tables(results, tmp_path):
     doc = tmp_path / "results.md"
     results.write_doc(doc, "table one\n")
@@ -149,7 +161,7 @@ def test_only_steps_missing_from_the_records_run_and_what_they_need(results, tmp
     for job in jobs:  # the records of every step restored, no product on this machine
         if job.records:
             job.done.parent.mkdir(parents=True, exist_ok=True)
-            job.done.write_text(json.dumps({"episodes": 3}))
+            job.done.write_text(json.dumps({"episodes": 3, "trials": 3, "missing": 0}))
     assert results.to_run(jobs) == []  # the table can be written, nothing needs running
     moca_seen = by_name["eval:moca:valid_seen"]
     moca_seen.done.unlink()  # one evaluation is not recorded: it runs, with what it waits for
