@@ -273,18 +273,25 @@ def install_references(jobs: list[Job], reference: Path = ROOT / "agents" / "ref
     """Copy each reference checkpoint whose manifest command is its job's to that job's missing product; the
     jobs whose product is now a reference (copied now or before). Such a job only evaluates (its run is
     complete), and the jobs waiting for it need not wait: its product is final."""
-    manifest = json.loads((reference / "manifest.json").read_text()) if (reference / "manifest.json").exists() else {}
-    by_command, installed = {displayed(j): j for j in jobs if j.product is not None}, []
-    for file, entry in manifest.items():
-        job = by_command.get(entry["command"])
-        if job is None:
-            continue
+    for job, file in _references(jobs, reference):
         if not job.product.exists():
             job.product.parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(reference / file, job.product)
-        if hashlib.sha256(job.product.read_bytes()).hexdigest() == entry["sha256"]:
-            installed.append(job.name)
-    return installed
+    return referenced(jobs, reference)
+
+
+def _references(jobs: list[Job], reference: Path) -> list[tuple[Job, str]]:
+    """Each job whose command made a checkpoint of ``reference``, with that file's name."""
+    manifest = json.loads((reference / "manifest.json").read_text()) if (reference / "manifest.json").exists() else {}
+    by_command = {displayed(j): j for j in jobs if j.product is not None}
+    return [(by_command[e["command"]], file) for file, e in manifest.items() if e["command"] in by_command]
+
+
+def referenced(jobs: list[Job], reference: Path = ROOT / "agents" / "reference") -> list[str]:
+    """The jobs whose product on this machine is the reference checkpoint their command made (its sha256)."""
+    manifest = json.loads((reference / "manifest.json").read_text()) if (reference / "manifest.json").exists() else {}
+    return [job.name for job, file in _references(jobs, reference) if job.product.exists()
+            and hashlib.sha256(job.product.read_bytes()).hexdigest() == manifest[file]["sha256"]]
 
 
 def _slug(label: str) -> str:
@@ -576,8 +583,11 @@ def table(args: argparse.Namespace, jobs: list[Job], pictures: Path | None = Non
         lines += curve_pictures(out, jobs, pictures)
     lines += ["", "## Commands", "", "Each step, in order (`python tools/results.py` runs them, two at a time), with "
               "the wall-clock minutes of the run that finished it (a step resumed across sessions: its last part):", ""]
+    references = set(referenced(jobs))
     for job in jobs:
         took = f" ({minutes[job.name]} min)" if job.name in minutes else ""
+        if job.name in references:  # its checkpoint came from agents/reference: the run only evaluated it
+            took = f" (checkpoint from `agents/reference`{'; ' + took[2:-1] + ' to evaluate it' if took else ''})"
         lines.append(f"- `{displayed(job)}`{took}")
     return "\n".join(lines) + "\n"
 
