@@ -3,7 +3,8 @@
 :func:`plot_training_curves` draws the training loss against the optimiser step and, where the logs
 have it, the teacher-forced validation action accuracy against the step (one point per epoch), with
 matplotlib's Agg canvas (no display, no pyplot state), into a PNG. ``tools/results.py`` draws the
-policies' and the mask generator's curves for docs/results.md with it.
+policies' and the mask generator's curves for docs/results.md with it. :func:`plot_log_columns` draws any
+logged columns, one panel each (``tools/results_nav.py``: the RL runs' return, goal progress and entropy).
 """
 
 from __future__ import annotations
@@ -113,6 +114,47 @@ def plot_training_curves(run_dirs: dict[str, Path], out_png: str | Path, smooth:
         fig.suptitle(title)
     fig.legend(loc="lower center", ncol=min(len(curves), 4), frameon=False)
     rows = -(-len(curves) // 4)  # legend rows, below the panels
+    fig.tight_layout(rect=(0, 0.06 + 0.05 * rows, 1, 1))
+    out_png = Path(out_png)
+    out_png.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out_png, format="png")
+    return out_png
+
+
+def plot_log_columns(run_dirs: dict[str, Path], panels: dict[str, str], out_png: str | Path,
+                     smooth: int | None = None, title: str | None = None) -> Path:
+    """Write a PNG with one panel per ``panels`` entry (log.csv column -> panel title): that column of each run
+    of ``run_dirs`` (label -> run folder) against its step, as a running mean over ``smooth`` logged rows (None: a
+    twentieth of the run's rows, at least 1). A run that does not log a column has no line in its panel; run i is
+    drawn in ``COLOURS[i % 10]`` in every panel, the legend below them. The path written."""
+    from matplotlib.figure import Figure
+
+    if not run_dirs or not panels:
+        raise InvalidValueError("plot_log_columns needs at least one run and one column")
+    if smooth is not None and smooth < 1:
+        raise InvalidValueError(f"smooth must be at least 1 row, got {smooth}")
+    curves = {label: read_curves(d) for label, d in run_dirs.items()}
+    absent = [column for column in panels if not any(c.get(column) for c in curves.values())]
+    if absent:
+        logged = sorted({k for c in curves.values() for k in c})
+        raise InvalidValueError(f"no run logs {absent} yet; the runs log {logged}")
+    fig = Figure(figsize=(max(SIZE[0], 3.7 * len(panels)), SIZE[1]), dpi=DPI)  # panels at least 370 px wide
+    axes = fig.subplots(1, len(panels), squeeze=False)[0]
+    for ax, (column, panel_title) in zip(axes, panels.items(), strict=True):
+        for i, (label, c) in enumerate(curves.items()):
+            if not c.get(column):
+                continue
+            steps, values = zip(*c[column])
+            window = max(1, len(values) // 20) if smooth is None else smooth
+            ax.plot(steps, _running_mean(list(values), window), color=COLOURS[i % len(COLOURS)], linewidth=2,
+                    label=label if column == next(k for k in panels if c.get(k)) else None)
+        ax.set(xlabel="step", title=panel_title)
+        ax.grid(True, color="#dddddd", linewidth=0.8)
+        ax.set_axisbelow(True)
+    if title:
+        fig.suptitle(title)
+    fig.legend(loc="lower center", ncol=min(len(curves), 4), frameon=False)
+    rows = -(-len(curves) // 4)
     fig.tight_layout(rect=(0, 0.06 + 0.05 * rows, 1, 1))
     out_png = Path(out_png)
     out_png.parent.mkdir(parents=True, exist_ok=True)

@@ -1,15 +1,21 @@
 """The navigation results table: baselines, Seq2Seq imitation and its unimodal ablations, A2C, TRPO and IL+A2C on
-MocaSim/VDN-v0, on valid_seen and valid_unseen.
+MocaSim/VDN-v0, on valid_seen and valid_unseen; into ``table.md`` and its own section of ``docs/results.md``.
 
-Each row is trained by one ``moca-sim train`` command (listed in the table), each evaluated greedily on the
-first ``--episodes`` episodes of seed ``--seed`` of each split through ``moca_sim.envs.vdn``'s harness (the
-episodes of a seed are pure functions of (seed, k), the same for every row). Everything resumes: a training
-command continues from its checkpoint and is skipped once its ``metrics.json`` exists; an evaluation writes
-each episode's metrics to ``eval/<row>/<split>.jsonl`` as it goes and continues after the last one written.
-Columns: goal progress (m), SR, OSR, SPL, NE (m), training time and the command.
+Each row is trained by one ``moca-sim train`` command (listed in the table), two at a time (``--jobs``), each
+evaluated greedily on the first ``--episodes`` episodes of seed ``--seed`` of each split through
+``moca_sim.envs.vdn``'s harness (the episodes of a seed are pure functions of (seed, k), the same for every row).
+Columns: goal progress (m), SR, OSR, SPL, NE (m), training time and the command. Beside the doc,
+``results_nav_curves.png`` draws the trainings' curves: imitation loss and validation success, RL return, goal
+progress and entropy.
+
+Everything resumes, on this machine and the next: a training continues from its checkpoint and is skipped once
+its ``metrics.json`` exists; an evaluation appends each episode's metrics to ``eval/<row>/<split>.jsonl`` and
+continues after the last one written. The run's records (``--records``, default ``results/nav``, kept in git:
+``tools/run_records.py``) hold each training's folder as far as it got (its small checkpoint, logs and metrics,
+copied as the trainer writes them) and every evaluation's episodes; a fresh ``--out`` is filled from them first.
 
     python tools/results_nav.py                         # --config cpu, 100 episodes per split, into out/results_nav
-    python tools/results_nav.py --config tiny --episodes 2 --out out/results_nav_tiny   # a smoke test (minutes)
+    python tools/results_nav.py --config tiny --episodes 2 --out out/results_nav_tiny --records '' --no-docs
     python tools/results_nav.py --dry-run               # the commands only
 """
 
@@ -21,23 +27,30 @@ import argparse
 import json
 import os
 import shlex
-import subprocess
 import sys
 from dataclasses import dataclass
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import doc_sections  # noqa: E402
+from run_records import Training, check_settings, restore, run_trainings, save  # noqa: E402
+
 SPLITS = ("valid_seen", "valid_unseen")
 COLUMNS = (("goal_progress", "GP (m)"), ("success", "SR"), ("oracle_success", "OSR"), ("spl", "SPL"),
            ("navigation_error", "NE (m)"))
+BEGIN, END = "<!-- results_nav.py: begin -->", "<!-- results_nav.py: end -->"
+CURVES = "results_nav_curves.png"
 
 
 @dataclass(frozen=True)
 class Row:
-    """A line of the table: its label, its run folder (None: a baseline) and its ``moca-sim train`` arguments."""
+    """A line of the table: its label, its run folder (None: a baseline), its ``moca-sim train`` arguments and the
+    run folders whose training it starts from."""
 
     label: str
     run: str | None
     train: tuple[str, ...] = ()
+    after: tuple[str, ...] = ()
 
 
 ROWS = (
@@ -48,7 +61,7 @@ ROWS = (
     Row("Seq2Seq (teacher forcing)", "il", ("nav-il",)),
     Row("A2C", "a2c", ("a2c",)),
     Row("TRPO", "trpo", ("trpo",)),
-    Row("IL + A2C (Seq2Seq, then A2C)", "il_a2c", ("a2c", "--init", "{runs}/il/checkpoint.pt")),
+    Row("IL + A2C (Seq2Seq, then A2C)", "il_a2c", ("a2c", "--init", "{runs}/il/checkpoint.pt"), ("il",)),
 )
 
 
@@ -60,6 +73,13 @@ def train_command(row: Row, out: Path, config: str) -> list[str]:
     runs = out / "runs"
     extra = [a.replace("{runs}", str(runs)) for a in row.train[1:]]
     return _cli("train", row.train[0], "--config", config, "--out", str(runs / row.run), *extra, "--quiet")
+
+
+def trainings(out: Path, config: str) -> list[Training]:
+    """Every trained row's training, in the table's order."""
+    runs = out / "runs"
+    return [Training(runs / row.run, tuple(train_command(row, out, config)), tuple(runs / a for a in row.after))
+            for row in ROWS if row.run]
 
 
 def _env_config(row: Row, out: Path, config: str):
@@ -85,8 +105,10 @@ def _policy(row: Row, out: Path, env):
     return agent_for(out / "runs" / row.run / runs.CHECKPOINT)
 
 
-def evaluate_row(row: Row, out: Path, config: str, split: str, episodes: int, seed: int) -> dict:
-    """The row's summary on ``split``, evaluating only the episodes its ``.jsonl`` does not hold yet."""
+def evaluate_row(row: Row, out: Path, config: str, split: str, episodes: int, seed: int,
+                 records: Path | None = None) -> dict:
+    """The row's summary on ``split``, evaluating only the episodes its ``.jsonl`` does not hold yet (each one
+    written, and copied into ``records``, as it ends)."""
     import torch
 
     from moca_sim.eval.metrics import summarize_navigation_episodes
@@ -111,6 +133,8 @@ def evaluate_row(row: Row, out: Path, config: str, split: str, episodes: int, se
                     scores.append(info["metrics"])
                     f.write(json.dumps(info["metrics"]) + "\n")
                     f.flush()
+                    if records is not None:
+                        save(out, records, (path,))
         finally:
             env.close()
     return summarize_navigation_episodes(scores[:episodes])
@@ -135,6 +159,26 @@ def table(results: dict, out: Path, config: str) -> str:
     return "\n".join(lines)
 
 
+def curves(out: Path, picture: Path) -> Path | None:
+    """Draw the trainings' curves into ``picture`` (None, drawing nothing, before any run has logged)."""
+    from agents.curves import plot_log_columns
+
+    logged = [row for row in ROWS if row.run and (out / "runs" / row.run / "log.csv").is_file()]
+    if not logged:
+        return None
+    il = {row.label: out / "runs" / row.run for row in logged if row.train[0] == "nav-il"}
+    rl = {row.label: out / "runs" / row.run for row in logged if row.train[0] != "nav-il"}
+    panels = {"loss": "imitation loss", "valid_success": "validation SR (imitation)"} if il else {}
+    panels |= {"return": "RL episode return", "goal_progress": "RL goal progress (m)",
+               "entropy_loss": "RL entropy loss (minus the entropy)"} if rl else {}
+    return plot_log_columns(il | rl, panels, picture, title="navigation training (valid_seen validation)")
+
+
+def write_docs(docs: Path, text: str) -> None:
+    """Put ``text`` between this tool's markers in ``docs`` (appended as a new section the first time)."""
+    doc_sections.write_section(docs, text, BEGIN, END, "## Navigation agents: Seq2Seq, A2C and TRPO (issue 15)")
+
+
 def main(argv: list[str] | None = None) -> str:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                 formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
@@ -142,30 +186,44 @@ def main(argv: list[str] | None = None) -> str:
     p.add_argument("--config", choices=["cpu", "paper", "tiny"], default="cpu", help="every trainer's --config")
     p.add_argument("--episodes", type=int, default=100, help="episodes per split (default 100)")
     p.add_argument("--seed", type=int, default=0, help="the evaluation episodes' seed (default 0)")
+    p.add_argument("--records", default="results/nav",
+                   help="the run's records, kept in git: restored into --out first, every training's folder copied "
+                   "in as it is written (default results/nav; '' for none)")
+    p.add_argument("--jobs", type=int, default=2, help="trainings at once (default 2, one per core)")
+    p.add_argument("--docs", default="docs/results.md", help="the results page whose section this writes")
+    p.add_argument("--no-docs", action="store_true", help="write table.md only, not the docs section")
     p.add_argument("--dry-run", action="store_true", help="print the training commands and stop")
     args = p.parse_args(argv)
+    if args.episodes < 1 or args.jobs < 1:
+        p.error(f"--episodes and --jobs must be at least 1, got {args.episodes} and {args.jobs}")
     out = Path(args.out)
-    trained = [row for row in ROWS if row.run]
     if args.dry_run:
-        for row in trained:
-            print(shlex.join(train_command(row, out, args.config)))
+        for training in trainings(out, args.config):
+            print(shlex.join(training.argv))
         return ""
+    records = Path(args.records) if args.records else None
+    if records is not None:
+        check_settings(records, {"config": args.config, "seed": args.seed})
+        restored = restore(out, records)
+        if restored:
+            print(f"restored {len(restored)} files from {records}", flush=True)
     env = os.environ | {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
-    for row in trained:  # in order: IL + A2C needs Seq2Seq's checkpoint
-        if (out / "runs" / row.run / "metrics.json").exists():
-            continue
-        argv_ = train_command(row, out, args.config)
-        print("$", shlex.join(argv_), flush=True)
-        subprocess.run(argv_, check=True, env=env, stdout=subprocess.DEVNULL)
+    run_trainings(trainings(out, args.config), out, records, jobs=args.jobs, env=env)
     results = {}
     for row in ROWS:
-        results[row.label] = {s: evaluate_row(row, out, args.config, s, args.episodes, args.seed) for s in SPLITS}
+        results[row.label] = {s: evaluate_row(row, out, args.config, s, args.episodes, args.seed, records)
+                              for s in SPLITS}
         print(row.label, {s: round(results[row.label][s]["success"], 3) for s in SPLITS}, flush=True)
     legend = (f"{args.episodes} episodes per split (seed {args.seed}), trainers' --config {args.config}; GP: goal "
               "progress, SR/OSR: (oracle) success rate, SPL, NE: navigation error.")
     text = legend + "\n\n" + table(results, out, args.config)
     (out / "table.md").write_text(text + "\n")
     (out / "results.json").write_text(json.dumps(results, indent=1) + "\n")
+    if not args.no_docs:
+        docs = Path(args.docs)
+        if curves(out, docs.parent / CURVES) is not None:
+            text += f"\n\nThe trainings' curves (their `log.csv`):\n\n![Navigation training curves]({CURVES})"
+        write_docs(docs, text)
     print(text)
     return text
 

@@ -9,6 +9,11 @@ events, the minutes each step took, and the dataset as one archive (:data:`DATAS
 ``traj_data.json`` files and generation records, without frames (``moca-sim render`` draws them again,
 byte for byte). :func:`restore` puts the recorded files back into a fresh ``--out``; :func:`save` adds a
 finished step's files; :func:`check_settings` refuses records made with other settings.
+
+The navigation tools (``tools/results_nav.py`` and the tables built on its agents) keep their small checkpoints
+in the records too: :func:`run_trainings` runs their trainings two at a time and copies each run's folder into
+the records as the trainer writes it, so a training cut off with its machine resumes from its last checkpoint on
+the next one.
 """
 
 from __future__ import annotations
@@ -17,6 +22,7 @@ import io
 import json
 import shutil
 import tarfile
+from dataclasses import dataclass
 from pathlib import Path
 
 #: The dataset's archive, relative to ``--out`` and to the records.
@@ -99,3 +105,100 @@ def unpack_dataset(archive: Path, data: Path) -> None:
     data.mkdir(parents=True, exist_ok=True)
     with tarfile.open(archive, "r:xz") as tar:
         tar.extractall(data, filter="data")
+
+
+#: The file a finished training run writes last (``agents.runs.METRICS``): a run that has it is done.
+METRICS = "metrics.json"
+
+
+@dataclass(frozen=True)
+class Training:
+    """One training command of a results tool: the run folder it writes, its command line, and the run folders
+    whose trainings must have finished before it starts (a checkpoint it starts from)."""
+
+    run: Path
+    argv: tuple[str, ...]
+    after: tuple[Path, ...] = ()
+
+    @property
+    def finished(self) -> bool:
+        return (self.run / METRICS).is_file()
+
+
+def sync(out: Path, records: Path | None, folder: Path) -> int:
+    """Copy each file under ``folder`` (in ``out``) that ``records`` lacks or holds another version of (by size
+    and modification time) into ``records``; how many were copied (0 with no records)."""
+    copied = 0
+    for source in _files(folder) if records is not None and folder.is_dir() else []:
+        target = records / source.relative_to(out)
+        if target.is_file():
+            a, b = source.stat(), target.stat()
+            if (a.st_size, a.st_mtime_ns) == (b.st_size, b.st_mtime_ns):
+                continue
+        target.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(source, target)
+        copied += 1
+    return copied
+
+
+def run_trainings(trainings: list[Training], out: Path, records: Path | None, jobs: int = 2, poll: float = 10.0,
+                  env: dict | None = None) -> list[Training]:
+    """Run the unfinished ``trainings``, at most ``jobs`` at once, each once those it waits for have finished; the
+    ones started, in order. Each one's output goes to ``out/logs/<run folder's name>.log``. While a training
+    runs, the files its folder gains or rewrites (its checkpoint, as the trainer saves it) are copied into
+    ``records`` every ``poll`` seconds, and once more when it ends: the records hold every run as far as it got,
+    so on a fresh machine :func:`restore` gives the trainer back its last checkpoint and it resumes there.
+
+    A training that fails is reported at once; the others running go on to their end, no new one starts, and
+    then SystemExit names the failed commands and their logs. An interrupt (Ctrl-C) stops every training (each
+    keeps its last checkpoint), copies what they wrote into ``records`` and is raised again."""
+    import subprocess
+    import sys
+    import time
+
+    waiting = [t for t in trainings if not t.finished]
+    for t in waiting:
+        missing = [a for a in t.after if not any(a == w.run for w in trainings)]
+        if missing:
+            raise ValueError(f"{t.run} waits for {missing}, which no training in the list writes")
+    logs = out / "logs"
+    logs.mkdir(parents=True, exist_ok=True)
+    running: dict[Training, tuple[subprocess.Popen, object]] = {}
+    started: list[Training] = []
+    failed: list[str] = []
+    try:
+        while waiting or running:
+            for t in list(waiting):
+                if len(running) >= jobs or failed:
+                    break
+                if all((a / METRICS).is_file() for a in t.after):
+                    waiting.remove(t)
+                    log = (logs / f"{t.run.name}.log").open("a")
+                    print("$", " ".join(t.argv), flush=True)
+                    running[t] = (subprocess.Popen(t.argv, env=env, stdout=log, stderr=subprocess.STDOUT), log)
+                    started.append(t)
+            if failed and not running:
+                break
+            if not running:
+                blocked = ", ".join(str(t.run) for t in waiting)
+                raise SystemExit(f"trainings {blocked} wait for runs that did not finish")
+            time.sleep(poll)
+            for t, (process, log) in list(running.items()):
+                sync(out, records, t.run)
+                if process.poll() is None:
+                    continue
+                log.close()
+                del running[t]
+                if process.returncode != 0:
+                    failed.append(f"{' '.join(t.argv)} (exit {process.returncode}; its output: {log.name})")
+                    print(f"failed: {failed[-1]}", file=sys.stderr, flush=True)
+    except KeyboardInterrupt:
+        for t, (process, log) in running.items():
+            process.terminate()
+            process.wait()
+            log.close()
+            sync(out, records, t.run)
+        raise
+    if failed:
+        raise SystemExit("trainings failed: " + "; ".join(failed))
+    return started

@@ -7,7 +7,7 @@ import cv2
 import numpy as np
 import pytest
 
-from agents.curves import COLOURS, plot_training_curves, read_curves
+from agents.curves import COLOURS, plot_log_columns, plot_training_curves, read_curves
 from moca_sim.errors import InvalidValueError
 
 STEPS = 200
@@ -100,3 +100,32 @@ def test_what_cannot_be_drawn_is_refused_by_name(tmp_path):
         plot_training_curves({"empty": empty}, tmp_path / "x.png")
     with pytest.raises(InvalidValueError, match="smooth"):
         plot_training_curves({"A": _log(tmp_path / "a", lambda s: 1.0)}, tmp_path / "x.png", smooth=0)
+
+
+def _rl_log(folder, ret):
+    """An RL run's log.csv: ``return`` logged every step, no loss column."""
+    folder.mkdir(parents=True, exist_ok=True)
+    with (folder / "log.csv").open("w", newline="") as f:
+        writer = csv.DictWriter(f, ("step", "return", "entropy_loss"))
+        writer.writeheader()
+        for step in range(1, STEPS + 1):
+            writer.writerow({"step": step * 16, "return": f"{ret(step):.4f}", "entropy_loss": "-1.5"})
+    return folder
+
+
+def test_logged_columns_get_a_panel_each_and_only_the_runs_that_log_them(two_runs, tmp_path):
+    il, _ = two_runs
+    rl = _rl_log(tmp_path / "rl", lambda s: s / STEPS)  # a rising return
+    path = plot_log_columns({"IL": il, "RL": rl}, {"loss": "loss", "return": "return"}, tmp_path / "cols.png",
+                            smooth=1)
+    img = cv2.cvtColor(cv2.imread(str(path)), cv2.COLOR_BGR2RGB)
+    half = img.shape[1] // 2
+    il_left, il_right = _mask(img[:, :half], COLOURS[0]), _mask(img[:, half:], COLOURS[0])
+    rl_left, rl_right = _mask(img[:, :half], COLOURS[1]), _mask(img[:, half:], COLOURS[1])
+    assert _line_rows(il_left).size and il_right.sum() < 300  # IL's flat loss on the left (its legend swatch aside)
+    ys, xs = np.nonzero(rl_right)
+    assert ys.max() - ys.min() > 150  # RL's return rises across the right panel
+    assert ys[xs < np.percentile(xs, 10)].mean() > ys[xs > np.percentile(xs, 90)].mean()
+    assert rl_left.sum() < 300  # RL logs no loss: nothing of its colour there but the legend
+    with pytest.raises(InvalidValueError, match=r"no run logs \['kl'\]"):
+        plot_log_columns({"RL": rl}, {"kl": "KL"}, tmp_path / "x.png")

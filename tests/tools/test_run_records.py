@@ -73,3 +73,49 @@ def test_records_of_other_settings_are_refused(records_tool, tmp_path):
     records_tool.check_settings(records, {"train": 1500, "size": 128})  # the same: fine
     with pytest.raises(SystemExit, match=r"size: recorded 128, asked 64"):
         records_tool.check_settings(records, {"train": 1500, "size": 64})
+
+
+def _trainer(run: Path, needs: Path | None = None, exit_code: int = 0) -> tuple[str, ...]:
+    """A stand-in trainer: checks that ``needs`` (a run it starts from) finished, writes a checkpoint, then its
+    metrics (or exits with ``exit_code`` before them)."""
+    check = f"assert pathlib.Path({str(needs / 'metrics.json')!r}).is_file(), 'started too soon'; " if needs else ""
+    script = (f"import pathlib, sys, time; run = pathlib.Path({str(run)!r}); {check}run.mkdir(parents=True, "
+              "exist_ok=True); (run / 'checkpoint.pt').write_text('weights'); time.sleep(0.3); print('step 1'); "
+              f"sys.exit({exit_code}) if {exit_code} else (run / 'metrics.json').write_text('{{}}')")
+    return (sys.executable, "-c", script)
+
+
+def test_trainings_run_in_order_and_their_folders_reach_the_records(records_tool, tmp_path):
+    out, records = tmp_path / "out", tmp_path / "records"
+    il, a2c, done = out / "runs" / "il", out / "runs" / "il_a2c", out / "runs" / "done"
+    (done / "metrics.json").parent.mkdir(parents=True)
+    (done / "metrics.json").write_text("{}")
+    trainings = [records_tool.Training(a2c, _trainer(a2c, needs=il), after=(il,)),
+                 records_tool.Training(il, _trainer(il)),
+                 records_tool.Training(done, ("false",))]  # finished: not run again
+    started = records_tool.run_trainings(trainings, out, records, jobs=2, poll=0.05)
+    assert [t.run for t in started] == [il, a2c]
+    for run in (il, a2c):
+        assert (records / "runs" / run.name / "checkpoint.pt").read_text() == "weights"
+        assert (records / "runs" / run.name / "metrics.json").is_file()
+        assert "step 1" in (out / "logs" / f"{run.name}.log").read_text()
+    assert not (records / "runs" / "done").exists()
+    assert records_tool.sync(out, records, il) == 0  # the records already hold every file as it is
+
+
+def test_a_failed_training_is_named_and_keeps_its_checkpoint_in_the_records(records_tool, tmp_path):
+    out, records = tmp_path / "out", tmp_path / "records"
+    il, a2c = out / "runs" / "il", out / "runs" / "il_a2c"
+    trainings = [records_tool.Training(il, _trainer(il, exit_code=3)),
+                 records_tool.Training(a2c, _trainer(a2c, needs=il), after=(il,))]
+    with pytest.raises(SystemExit, match=r"exit 3; its output: .*il\.log"):
+        records_tool.run_trainings(trainings, out, records, poll=0.05)
+    assert (records / "runs" / "il" / "checkpoint.pt").read_text() == "weights"  # resumable on the next machine
+    assert not a2c.exists()  # what waits for a failed run never starts
+
+
+def test_a_training_waiting_for_a_run_nobody_trains_is_refused(records_tool, tmp_path):
+    run = tmp_path / "runs" / "il_a2c"
+    with pytest.raises(ValueError, match="which no training in the list writes"):
+        records_tool.run_trainings([records_tool.Training(run, ("true",), after=(tmp_path / "runs" / "il",))],
+                                   tmp_path, None, poll=0.05)
