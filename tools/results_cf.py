@@ -6,11 +6,15 @@ of docs/results.md.
 Every row is one ``moca-sim train`` command (listed in the table); the speaker is trained first (its BLEU-4 and
 CIDEr-D on both splits are in the legend). Rows are evaluated greedily on the first ``--episodes`` episodes of
 seed ``--seed`` of each split by ``tools/results_nav.py``'s resumable evaluation (``eval/<row>/<split>.jsonl``).
-Everything resumes: a trainer continues from its checkpoint and is skipped once its ``metrics.json`` exists.
 All rows use R2R-like route instructions (``instruction_style="route"``), which the speaker writes.
 
+Everything resumes, on this machine and the next: two trainings run at a time (``--jobs``; the augmented rows wait
+for the speaker), a trainer continues from its checkpoint and is skipped once its ``metrics.json`` exists, and
+the run's records (``--records``, default ``results/cf``, kept in git: ``tools/run_records.py``) get each
+training's folder as the trainer writes it and every evaluated episode; a fresh ``--out`` is filled from them.
+
     python tools/results_cf.py                          # --config cpu, 100 episodes per split
-    python tools/results_cf.py --config tiny --episodes 2 --out out/results_cf_tiny --no-docs   # a smoke test
+    python tools/results_cf.py --config tiny --episodes 2 --out out/results_cf_tiny --records '' --no-docs  # smoke
     python tools/results_cf.py --dry-run                # the commands only
 """
 
@@ -22,13 +26,13 @@ import argparse
 import json
 import os
 import shlex
-import subprocess
 import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import doc_sections  # noqa: E402
 from results_nav import COLUMNS, SPLITS, Row, evaluate_row  # noqa: E402
+from run_records import Training, add_arguments, open_records, run_trainings  # noqa: E402
 
 SPEAKER = "speaker"
 #: The IL+RL rows' λ (the paper's, section 4.1).
@@ -55,6 +59,13 @@ def commands(out: Path, config: str) -> dict[str, list[str]]:
         extra = [a.replace("{runs}", str(runs)) for a in row.train[1:]]
         cmds[row.run] = _cli("train", "nav-il", "--config", config, "--out", str(runs / row.run), *extra, "--quiet")
     return cmds
+
+
+def trainings(out: Path, cmds: dict[str, list[str]]) -> list[Training]:
+    """The speaker's training and every row's; the rows that augment with the speaker's paths wait for it."""
+    runs = out / "runs"
+    return [Training(runs / run, tuple(argv), (runs / SPEAKER,) if "--augment" in argv else ())
+            for run, argv in cmds.items()]
 
 
 def _gap(results: dict, key: str) -> float:
@@ -103,25 +114,26 @@ def main(argv: list[str] | None = None) -> str:
     p.add_argument("--config", choices=["cpu", "paper", "tiny"], default="cpu", help="every trainer's --config")
     p.add_argument("--episodes", type=int, default=100, help="episodes per split (default 100)")
     p.add_argument("--seed", type=int, default=0, help="the evaluation episodes' seed (default 0)")
+    add_arguments(p, "results/cf")
     p.add_argument("--docs", default="docs/results.md", help="the results page whose section this writes")
     p.add_argument("--no-docs", action="store_true", help="write table.md only, not the docs section")
     p.add_argument("--dry-run", action="store_true", help="print the training commands and stop")
     args = p.parse_args(argv)
+    if args.episodes < 1 or args.jobs < 1:
+        p.error(f"--episodes and --jobs must be at least 1, got {args.episodes} and {args.jobs}")
     out = Path(args.out)
     cmds = commands(out, args.config)
     if args.dry_run:
         for argv_ in cmds.values():
             print(shlex.join(argv_))
         return ""
+    records = open_records(out, args.records, {"config": args.config, "seed": args.seed})
     env = os.environ | {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
-    for run, argv_ in cmds.items():  # in order: augmentation needs the speaker's checkpoint
-        if (out / "runs" / run / "metrics.json").exists():
-            continue
-        print("$", shlex.join(argv_), flush=True)
-        subprocess.run(argv_, check=True, env=env, stdout=subprocess.DEVNULL)
+    run_trainings(trainings(out, cmds), out, records, jobs=args.jobs, env=env)
     results = {}
     for row in ROWS:
-        results[row.label] = {s: evaluate_row(row, out, args.config, s, args.episodes, args.seed) for s in SPLITS}
+        results[row.label] = {s: evaluate_row(row, out, args.config, s, args.episodes, args.seed, records)
+                              for s in SPLITS}
         print(row.label, {s: round(results[row.label][s]["success"], 3) for s in SPLITS}, flush=True)
     speaker = json.loads((out / "runs" / SPEAKER / "metrics.json").read_text())
     legend = (f"{args.episodes} episodes per split (seed {args.seed}), trainers' --config {args.config}, route "

@@ -33,7 +33,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import doc_sections  # noqa: E402
-from run_records import Training, check_settings, restore, run_trainings, save  # noqa: E402
+from run_records import Training, add_arguments, open_records, run_trainings, save  # noqa: E402
 
 SPLITS = ("valid_seen", "valid_unseen")
 COLUMNS = (("goal_progress", "GP (m)"), ("success", "SR"), ("oracle_success", "OSR"), ("spl", "SPL"),
@@ -186,10 +186,7 @@ def main(argv: list[str] | None = None) -> str:
     p.add_argument("--config", choices=["cpu", "paper", "tiny"], default="cpu", help="every trainer's --config")
     p.add_argument("--episodes", type=int, default=100, help="episodes per split (default 100)")
     p.add_argument("--seed", type=int, default=0, help="the evaluation episodes' seed (default 0)")
-    p.add_argument("--records", default="results/nav",
-                   help="the run's records, kept in git: restored into --out first, every training's folder copied "
-                   "in as it is written (default results/nav; '' for none)")
-    p.add_argument("--jobs", type=int, default=2, help="trainings at once (default 2, one per core)")
+    add_arguments(p, "results/nav")
     p.add_argument("--docs", default="docs/results.md", help="the results page whose section this writes")
     p.add_argument("--no-docs", action="store_true", help="write table.md only, not the docs section")
     p.add_argument("--dry-run", action="store_true", help="print the training commands and stop")
@@ -201,12 +198,7 @@ def main(argv: list[str] | None = None) -> str:
         for training in trainings(out, args.config):
             print(shlex.join(training.argv))
         return ""
-    records = Path(args.records) if args.records else None
-    if records is not None:
-        check_settings(records, {"config": args.config, "seed": args.seed})
-        restored = restore(out, records)
-        if restored:
-            print(f"restored {len(restored)} files from {records}", flush=True)
+    records = open_records(out, args.records, {"config": args.config, "seed": args.seed})
     env = os.environ | {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
     run_trainings(trainings(out, args.config), out, records, jobs=args.jobs, env=env)
     results = {}

@@ -3,18 +3,24 @@ model confusion), its ablations without L_WeTA and L_WaTA, and #10's Seq2Seq and
 valid_seen and valid_unseen houses of MocaSim/VDN-v0; written to ``table.md`` and to its own section of
 ``docs/results.md``.
 
-Each trained row is one ``moca-sim train`` command (listed in the table); the gate baselines are SCoA's own
+Each trained row is one ``moca-sim train`` command (listed in the table); the two rows of #10 are
+``tools/results_nav.py``'s own runs (``--nav-out``, its records ``--nav-records``: trained here only if that tool
+has not trained them yet, by its commands into its folders); the gate baselines are SCoA's own
 checkpoint run with another gate (the random gate at the asking rate SCoA measured on the same split). Every
 SCoA row is evaluated oracle-free, with self-answers, as the paper evaluates SCoA, except "SCoA, oracle at test".
 Every row is evaluated greedily on the first ``--episodes`` episodes of seed ``--seed`` of each split (the same
 episodes for every row: the environment's episodes are pure functions of (seed, k)) in houses of ``--rooms``
-rooms. Everything resumes: a training command is skipped once its ``metrics.json`` exists, and an evaluation
-appends each episode's metrics to ``eval/<row>/<split>.jsonl`` and continues after the last one written. The
+rooms. Everything resumes, on this machine and the next: two trainings run at a time (``--jobs``), a training
+command is skipped once its ``metrics.json`` exists, an evaluation appends each episode's metrics to
+``eval/<row>/<split>.jsonl`` and continues after the last one written, and the run's records (``--records``,
+default ``results/scoa``, kept in git: ``tools/run_records.py``) get each training's folder as the trainer writes
+it and every evaluated episode; a fresh ``--out`` is filled from them first. The
 first episode of each SCoA row and split is also written as a trace (``eval/<row>/<split>_trace0.json``) for
 ``moca-sim viz --nav-trace``.
 
     python tools/results_scoa.py --detector runs/maskgen/checkpoint.pt      # cpu configs, into out/results_scoa
-    python tools/results_scoa.py --config tiny --episodes 2 --rooms 2 --out out/results_scoa_tiny --no-docs
+    python tools/results_scoa.py --config tiny --episodes 2 --rooms 2 --out out/results_scoa_tiny --records '' \
+        --nav-out out/results_nav_tiny --nav-records '' --no-docs
     python tools/results_scoa.py --dry-run                                   # the commands only
 """
 
@@ -26,13 +32,14 @@ import argparse
 import json
 import os
 import shlex
-import subprocess
 import sys
 from dataclasses import dataclass, replace
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import doc_sections  # noqa: E402
+import results_nav  # noqa: E402
+from run_records import Training, add_arguments, open_records, run_trainings, save  # noqa: E402
 
 SPLITS = ("valid_seen", "valid_unseen")
 COLUMNS = (("goal_progress", "GP (m)", 2), ("success", "SR", 2), ("oracle_success", "OSR", 2), ("spl", "SPL", 2),
@@ -77,9 +84,16 @@ def _cli(*args: str) -> list[str]:
     return [str(Path(sys.executable).with_name("moca-sim")), *args]
 
 
-def train_command(row: Row, out: Path, config: str, detector: str | None) -> list[str]:
+def run_dir(row: Row, out: Path, nav_out: Path) -> Path:
+    """The row's run folder: #10's rows (no gate) are ``tools/results_nav.py``'s runs in ``nav_out``."""
+    return (nav_out if row.gate is None else out) / "runs" / row.run
+
+
+def train_command(row: Row, out: Path, config: str, detector: str | None, nav_out: Path) -> list[str]:
+    if row.gate is None:
+        return results_nav.train_command(next(r for r in results_nav.ROWS if r.run == row.run), nav_out, config)
     extra = ["--detector", detector] if detector and row.train[0] == "scoa" else []
-    return _cli("train", row.train[0], "--config", config, "--out", str(out / "runs" / row.run), *row.train[1:],
+    return _cli("train", row.train[0], "--config", config, "--out", str(run_dir(row, out, nav_out)), *row.train[1:],
                 *extra, "--quiet")
 
 
@@ -99,13 +113,13 @@ def _houses(env_config, split: str, rooms: int | None):
     return env_config if rooms is None else replace(env_config, rooms=rooms, room_types=None)
 
 
-def _run_nav(row: Row, out: Path, split: str, rooms, episodes: int, seed: int, scores: list, f) -> None:
+def _run_nav(run: Path, split: str, rooms, episodes: int, seed: int, scores: list, record) -> None:
     from agents import runs
     from agents.nav.agent import agent_for
     from agents.nav.config import from_dict
     from agents.nav.env import EnvConfig
 
-    path = out / "runs" / row.run / runs.CHECKPOINT
+    path = run / runs.CHECKPOINT
     ckpt = runs.read_checkpoint(path, ("nav-il", "nav-a2c", "nav-trpo"))
     env = _houses(from_dict(EnvConfig, ckpt["config"]["env"]), split, rooms).make()
     policy = agent_for(path)
@@ -119,15 +133,13 @@ def _run_nav(row: Row, out: Path, split: str, rooms, episodes: int, seed: int, s
                 done = terminated or truncated
             metrics = info["metrics"] | {"decisions": info["steps"]}
             metrics["asking_rate"] = metrics["questions"] / metrics["decisions"]
-            scores.append(metrics)
-            f.write(json.dumps(metrics) + "\n")
-            f.flush()
+            record(metrics)
     finally:
         env.close()
 
 
-def _run_scoa(row: Row, out: Path, split: str, rooms, episodes: int, seed: int, scores: list, f, rate: float | None
-              ) -> None:
+def _run_scoa(row: Row, out: Path, split: str, rooms, episodes: int, seed: int, scores: list, record,
+              rate: float | None) -> None:
     from agents.scoa.agent import evaluate_episode, load_scoa, trained_env, write_trace
     from agents.scoa.baselines import Gate
     from agents.scoa.episode import EpisodeMode
@@ -142,17 +154,16 @@ def _run_scoa(row: Row, out: Path, split: str, rooms, episodes: int, seed: int, 
             result = evaluate_episode(env, policy, detector, seed, k, mode, min_pixels)
             if k == 0:
                 write_trace(env, result, out / "eval" / row.key / f"{split}_trace0.json")
-            scores.append(result.metrics)
-            f.write(json.dumps(result.metrics) + "\n")
-            f.flush()
+            record(result.metrics)
     finally:
         env.close()
 
 
 def evaluate_row(row: Row, out: Path, split: str, rooms: int | None, episodes: int, seed: int,
-                 rate: float | None = None) -> dict:
-    """The row's summary on ``split``, evaluating only the episodes its ``.jsonl`` does not hold yet; ``rate`` is
-    the random gate's asking rate."""
+                 rate: float | None = None, nav_out: Path | None = None, records: Path | None = None) -> dict:
+    """The row's summary on ``split``, evaluating only the episodes its ``.jsonl`` does not hold yet (each one
+    written, and copied into ``records``, as it ends); ``rate`` is the random gate's asking rate, ``nav_out``
+    where #10's runs are (None: ``out``)."""
     import torch
 
     from agents.scoa.agent import summarize
@@ -163,10 +174,17 @@ def evaluate_row(row: Row, out: Path, split: str, rooms: int | None, episodes: i
     scores = [json.loads(line) for line in path.read_text().splitlines()] if path.exists() else []
     if len(scores) < episodes:
         with path.open("a") as f:
+            def record(metrics: dict) -> None:
+                scores.append(metrics)
+                f.write(json.dumps(metrics) + "\n")
+                f.flush()
+                if records is not None:
+                    save(out, records, (path,))
+
             if row.gate is None:
-                _run_nav(row, out, split, rooms, episodes, seed, scores, f)
+                _run_nav(run_dir(row, out, nav_out or out), split, rooms, episodes, seed, scores, record)
             else:
-                _run_scoa(row, out, split, rooms, episodes, seed, scores, f, rate)
+                _run_scoa(row, out, split, rooms, episodes, seed, scores, record, rate)
     return summarize(scores[:episodes])
 
 
@@ -174,7 +192,7 @@ def _cell(value, digits: int) -> str:
     return "–" if value is None else f"{value:.{digits}f}"
 
 
-def table(results: dict, out: Path, config: str, detector: str | None) -> str:
+def table(results: dict, out: Path, config: str, detector: str | None, nav_out: Path) -> str:
     """The markdown table of ``results`` (label → split → summary)."""
     head = ["model"] + [f"{name} {s.split('_')[1]}" for _, name, _ in COLUMNS for s in SPLITS] + ["training",
                                                                                                    "command"]
@@ -182,10 +200,10 @@ def table(results: dict, out: Path, config: str, detector: str | None) -> str:
     for row in ROWS:
         cells = [row.label] + [_cell(results[row.label][s][key], digits) for key, _, digits in COLUMNS
                                for s in SPLITS]
-        metrics_path = out / "runs" / row.run / "metrics.json"
+        metrics_path = run_dir(row, out, nav_out) / "metrics.json"
         minutes = json.loads(metrics_path.read_text())["train_seconds"] / 60 if metrics_path.exists() else None
         cells.append("–" if minutes is None else f"{minutes:.1f} min")
-        command = shlex.join(["moca-sim", *train_command(row, out, config, detector)[1:]])
+        command = shlex.join(["moca-sim", *train_command(row, out, config, detector, nav_out)[1:]])
         if row.gate not in (None, "learned"):
             command += f"  (evaluated with the {row.gate} gate)"
         if row.oracle:
@@ -212,29 +230,39 @@ def main(argv: list[str] | None = None) -> str:
     p.add_argument("--episodes", type=int, default=50, help="episodes per split (default 50)")
     p.add_argument("--rooms", type=int, default=4, help="rooms of the evaluation houses (default 4)")
     p.add_argument("--seed", type=int, default=0, help="the evaluation episodes' seed (default 0)")
+    p.add_argument("--nav-out", default="out/results_nav",
+                   help="tools/results_nav.py's --out, whose Seq2Seq runs are #10's rows (default out/results_nav)")
+    p.add_argument("--nav-records", default="results/nav",
+                   help="tools/results_nav.py's --records (default results/nav; '' for none)")
+    add_arguments(p, "results/scoa")
     p.add_argument("--docs", default="docs/results.md", help="the results page whose section this writes")
     p.add_argument("--no-docs", action="store_true", help="write table.md only, not the docs section")
     p.add_argument("--dry-run", action="store_true", help="print the training commands and stop")
     args = p.parse_args(argv)
-    out = Path(args.out)
+    if args.episodes < 1 or args.jobs < 1:
+        p.error(f"--episodes and --jobs must be at least 1, got {args.episodes} and {args.jobs}")
+    out, nav_out = Path(args.out), Path(args.nav_out)
     if args.dry_run:
         for row in trained_rows():
-            print(shlex.join(train_command(row, out, args.config, args.detector)))
+            print(shlex.join(train_command(row, out, args.config, args.detector, nav_out)))
         return ""
+    settings = {"config": args.config, "seed": args.seed}
+    nav_records = open_records(nav_out, args.nav_records, settings)
+    records = open_records(out, args.records, settings | {"rooms": args.rooms, "detector": args.detector})
     env = os.environ | {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
-    for row in trained_rows():
-        if (out / "runs" / row.run / "metrics.json").exists():
-            continue
-        argv_ = train_command(row, out, args.config, args.detector)
-        print("$", shlex.join(argv_), flush=True)
-        subprocess.run(argv_, check=True, env=env, stdout=subprocess.DEVNULL)
+    for nav, folder, kept in ((True, nav_out, nav_records), (False, out, records)):  # #10's runs, then SCoA's
+        rows = [row for row in trained_rows() if (row.gate is None) == nav]
+        run_trainings([Training(run_dir(row, out, nav_out), tuple(train_command(row, out, args.config, args.detector,
+                                                                                 nav_out))) for row in rows],
+                      folder, kept, jobs=args.jobs, env=env)
     results: dict = {}
     order = sorted(ROWS, key=lambda r: r.key == "random")  # the random gate needs SCoA's measured rate
     for row in order:
         results[row.label] = {}
         for split in SPLITS:
             rate = results[SCOA_ROW.label][split]["asking_rate"] if row.gate == "random" else None
-            results[row.label][split] = evaluate_row(row, out, split, args.rooms, args.episodes, args.seed, rate)
+            results[row.label][split] = evaluate_row(row, out, split, args.rooms, args.episodes, args.seed, rate,
+                                                     nav_out, records)
         print(row.label, {s: round(results[row.label][s]["goal_progress"], 3) for s in SPLITS}, flush=True)
     rates = ", ".join(f"{s} {results[SCOA_ROW.label][s]['asking_rate']:.2f}" for s in SPLITS)
     legend = (f"{args.episodes} episodes per split (seed {args.seed}) in {args.rooms}-room houses, trainers' --config "
@@ -242,7 +270,7 @@ def main(argv: list[str] | None = None) -> str:
               "episode; ask rate: questions per decision; closer: the share of questions after which the agent "
               "was closer to the goal by the next question (or the end) than when it asked (SCoA's Fig. 4). SCoA "
               f"rows run oracle-free with self-answers unless marked; the random gate asks at SCoA's rate ({rates}).")
-    text = legend + "\n\n" + table(results, out, args.config, args.detector)
+    text = legend + "\n\n" + table(results, out, args.config, args.detector, nav_out)
     (out / "table.md").write_text(text + "\n")
     (out / "results.json").write_text(json.dumps(results, indent=1) + "\n")
     if not args.no_docs:

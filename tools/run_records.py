@@ -202,3 +202,24 @@ def run_trainings(trainings: list[Training], out: Path, records: Path | None, jo
     if failed:
         raise SystemExit("trainings failed: " + "; ".join(failed))
     return started
+
+
+def add_arguments(parser, default: str) -> None:
+    """Add ``--records`` (default ``default``) and ``--jobs`` to a results tool's ``parser``."""
+    parser.add_argument("--records", default=default,
+                        help="the run's records, kept in git: restored into --out first, every training's folder "
+                        f"copied in as it is written, every evaluated episode as it ends (default {default}; '' for "
+                        "none)")
+    parser.add_argument("--jobs", type=int, default=2, help="trainings at once (default 2, one per core)")
+
+
+def open_records(out: Path, records: str, settings: dict) -> Path | None:
+    """The records folder ``records`` (None for ''), checked against ``settings`` and restored into ``out``."""
+    if not records:
+        return None
+    folder = Path(records)
+    check_settings(folder, settings)
+    restored = restore(out, folder)
+    if restored:
+        print(f"restored {len(restored)} files from {folder}", flush=True)
+    return folder

@@ -125,7 +125,7 @@ def test_the_results_tool_writes_and_replaces_its_docs_section(tmp_path):
     tool = _results_tool()
     summary = {k: 0.5 for k, _, _ in tool.COLUMNS} | {"closer_share": None}
     results = {row.label: {s: summary for s in tool.SPLITS} for row in tool.ROWS}
-    text = tool.table(results, tmp_path, "cpu", None)
+    text = tool.table(results, tmp_path, "cpu", None, tmp_path / "nav")
     assert len(text.splitlines()) == 2 + len(tool.ROWS) and "random gate" in text
     docs = tmp_path / "results.md"
     docs.write_text("# Results\n\nother section\n")
