@@ -20,9 +20,14 @@ mode, and its recorded actions and masks replayed in both modes: the wall-clock 
 episode, and whether the arm-mode replay still reaches the goal (the expert's plan executed by
 the arm; a step that fails ends the replay there).
 
-Prints the tables and writes them as JSON (``--out``).
+Prints the tables and writes them as JSON (``--out``). Each room and each episode is one unit, a pure function
+of (``--seed``, its index): ``--workers`` processes share them, and with ``--out`` every finished unit is
+appended to a log beside it (``<out>.units.jsonl``) at once, so a run stopped part way continues where it
+stopped when started again with the same settings (more ``--scenes`` or ``--episodes`` add units; other
+settings are refused).
 
     python tools/bench_arm.py --scenes 4 --per-scene 3 --episodes 2
+    python tools/bench_arm.py --scenes 52 --per-scene 4 --episodes 100 --workers 2 --out out/bench_arm.json
 """
 
 from __future__ import annotations
@@ -31,9 +36,10 @@ import moca_sim  # noqa: F401  (chooses MuJoCo's GL backend before mujoco is fir
 
 import argparse
 import json
+import multiprocessing
 import time
 from collections import defaultdict
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -64,8 +70,10 @@ class Args:
     """frame side (pixels)"""
     abstract: bool = True
     """also make the same attempts in abstract mode (the baseline)"""
+    workers: int = 1
+    """processes sharing the rooms and episodes"""
     out: Path | None = None
-    """where to write the JSON results"""
+    """where to write the JSON results (and, beside it, the log of finished units a rerun resumes from)"""
 
 
 @dataclass
@@ -239,62 +247,152 @@ def summarise(attempts: list[Attempt]) -> dict:
     return out
 
 
+#: The settings a unit's result depends on: a log made with others is refused.
+UNIT_SETTINGS = ("per_scene", "seed", "size", "abstract")
+_SIMS: dict[str, Simulator] = {}
+
+
+def _modes(abstract: bool) -> list[str]:
+    return ["arm", "abstract"] if abstract else ["arm"]
+
+
+def _start_worker(size: int, abstract: bool) -> None:
+    """A worker's simulators, one per mode, kept for all its units."""
+    for mode in _modes(abstract):
+        _SIMS[mode] = Simulator(SimConfig(width=size, height=size, interaction_mode=mode))
+
+
+def scene_unit(args: Args, k: int) -> dict:
+    """Room ``k``'s attempts in every mode, and each mode's wall clock."""
+    room = ROOM_TYPES[k % len(ROOM_TYPES)]
+    spec = generate_scene(room, args.seed + k)
+    rec, wall = Recorder(), {}
+    for mode in _modes(args.abstract):
+        start = time.perf_counter()
+        bench_scene(_SIMS[mode], spec, np.random.default_rng([args.seed, k]), args.per_scene, rec)
+        wall[mode] = time.perf_counter() - start
+    return {"unit": "scene", "k": k, "scene": spec.scene_id, "wall_s": wall,
+            "attempts": [asdict(a) for a in rec.attempts]}
+
+
+def episode_unit(args: Args, k: int) -> dict:
+    """Episode ``k``: the expert's demonstration (abstract mode) replayed in every mode."""
+    room = ROOM_TYPES[k % len(ROOM_TYPES)]
+    episode = sample_episode(room, scene_seed=args.seed + k, trial_seed=k)
+    with Simulator(SimConfig(width=args.size, height=args.size)) as planner:
+        planner.reset(episode.spec, seed=episode.start_seed)
+        try:
+            demo = solve(planner, episode.task)
+        except (PlanningError, MocaSimError) as exc:
+            return {"unit": "episode", "k": k, "task": str(episode.task), "expert": f"failed: {exc}"}
+    row = {"unit": "episode", "k": k, "task": str(episode.task), "task_type": episode.task.task_type,
+           "steps": len(demo.steps), "interactions": sum(s.mask_runs is not None for s in demo.steps)}
+    for mode in _modes(args.abstract):
+        goal, ok_steps, wall, robot, error = replay(_SIMS[mode], episode, demo)
+        row[mode] = {"goal": goal, "steps_ok": ok_steps, "wall_s": wall, "robot_sim_s": robot, "error": error}
+    if args.abstract:
+        row["wall_ratio_arm_over_abstract"] = row["arm"]["wall_s"] / max(1e-9, row["abstract"]["wall_s"])
+    return row
+
+
+def _unit(task: tuple[str, Args, int]) -> dict:
+    kind, args, k = task
+    return scene_unit(args, k) if kind == "scene" else episode_unit(args, k)
+
+
+def _log_path(out: Path) -> Path:
+    return out.with_name(out.stem + ".units.jsonl")
+
+
+def read_log(path: Path, args: Args) -> list[dict]:
+    """The finished units of a log made with ``args``' settings (none if there is no log); SystemExit if it was
+    made with other settings."""
+    if not path.is_file():
+        return []
+    lines = [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+    settings = {k: str(getattr(args, k)) for k in UNIT_SETTINGS}
+    if lines and lines[0].get("settings") != settings:
+        raise SystemExit(f"{path} was made with other settings ({lines[0].get('settings')}, not {settings}); use "
+                         "those, or another --out")
+    return lines[1:]
+
+
 def run(args: Args) -> dict:
     """The benchmark; returns the results it prints."""
-    modes = ["arm", "abstract"] if args.abstract else ["arm"]
-    rec = Recorder()
-    sims = {m: Simulator(SimConfig(width=args.size, height=args.size, interaction_mode=m)) for m in modes}
-    scene_wall = {m: 0.0 for m in modes}
+    if args.workers < 1 or args.scenes < 0 or args.episodes < 0:
+        raise SystemExit(f"--workers must be at least 1 and --scenes, --episodes at least 0; got {args.workers}, "
+                         f"{args.scenes}, {args.episodes}")
+    log = _log_path(args.out) if args.out is not None else None
+    units = read_log(log, args) if log is not None else []
+    done = {(u["unit"], u["k"]) for u in units}
+    todo = [(kind, args, k) for kind, n in (("scene", args.scenes), ("episode", args.episodes)) for k in range(n)
+            if (kind, k) not in done]
+    if done:
+        print(f"{len(done)} units already in {log}; {len(todo)} to run", flush=True)
+    if log is not None and not log.exists():
+        log.parent.mkdir(parents=True, exist_ok=True)
+        log.write_text(json.dumps({"settings": {k: str(getattr(args, k)) for k in UNIT_SETTINGS}}) + "\n")
+    pool = None
     try:
-        for k in range(args.scenes):
-            room = ROOM_TYPES[k % len(ROOM_TYPES)]
-            spec = generate_scene(room, args.seed + k)
-            for mode in modes:
-                start = time.perf_counter()
-                bench_scene(sims[mode], spec, np.random.default_rng([args.seed, k]), args.per_scene, rec)
-                scene_wall[mode] += time.perf_counter() - start
-            print(f"scene {k + 1}/{args.scenes} {spec.scene_id}: {sum(a.mode == 'arm' for a in rec.attempts)} "
-                  f"arm attempts so far", flush=True)
-        episodes = []
-        for k in range(args.episodes):
-            room = ROOM_TYPES[k % len(ROOM_TYPES)]
-            episode = sample_episode(room, scene_seed=args.seed + k, trial_seed=k)
-            with Simulator(SimConfig(width=args.size, height=args.size)) as planner:
-                planner.reset(episode.spec, seed=episode.start_seed)
-                try:
-                    demo = solve(planner, episode.task)
-                except (PlanningError, MocaSimError) as exc:
-                    episodes.append({"task": str(episode.task), "expert": f"failed: {exc}"})
-                    continue
-            row = {"task": str(episode.task), "steps": len(demo.steps),
-                   "interactions": sum(s.mask_runs is not None for s in demo.steps)}
-            for mode in modes:
-                goal, ok_steps, wall, robot, error = replay(sims[mode], episode, demo)
-                row[mode] = {"goal": goal, "steps_ok": ok_steps, "wall_s": wall, "robot_sim_s": robot, "error": error}
-            if args.abstract:
-                row["wall_ratio_arm_over_abstract"] = row["arm"]["wall_s"] / max(1e-9, row["abstract"]["wall_s"])
-            episodes.append(row)
-            print(f"episode {k + 1}/{args.episodes}: {row}", flush=True)
+        if args.workers > 1:
+            pool = multiprocessing.get_context("spawn").Pool(args.workers, _start_worker, (args.size, args.abstract))
+            results = pool.imap_unordered(_unit, todo)
+        else:
+            _start_worker(args.size, args.abstract)
+            results = map(_unit, todo)
+        for n, unit in enumerate(results, 1):
+            units.append(unit)
+            if log is not None:
+                with log.open("a") as f:
+                    f.write(json.dumps(unit) + "\n")
+            what = (f"{len(unit['attempts'])} attempts" if unit["unit"] == "scene"
+                    else f"goal {unit.get('arm', {}).get('goal')} in arm mode")
+            print(f"{n}/{len(todo)}: {unit['unit']} {unit['k']}: {what}", flush=True)
     finally:
-        for sim in sims.values():
+        if pool is not None:
+            pool.terminate()
+        for sim in _SIMS.values():
             sim.close()
-    summary = summarise(rec.attempts)
-    arm_attempts = [a for a in rec.attempts if a.mode == "arm"]
-    result = {
-        "args": {k: str(v) for k, v in vars(args).items()},
-        "primitives": summary,
-        "ik_ms_per_solve": 1e3 * sum(a.ik_s for a in arm_attempts) / max(1, sum(a.ik_solves for a in arm_attempts)),
-        "scene_wall_s": scene_wall,
-        "episodes": episodes,
-    }
-    if args.abstract:
-        result["scene_wall_ratio_arm_over_abstract"] = scene_wall["arm"] / max(1e-9, scene_wall["abstract"])
+        _SIMS.clear()
+    result = summary(args, units)
     _print(result)
     if args.out is not None:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
         tmp = args.out.with_suffix(".tmp")
         tmp.write_text(json.dumps(result, indent=1))
         tmp.replace(args.out)
+    return result
+
+
+def _stops(replayed: list[dict]) -> dict[str, int]:
+    """How many arm-mode replays stopped at each action (the action of their first failed step)."""
+    stops: dict[str, int] = defaultdict(int)
+    for e in replayed:
+        if e["arm"]["error"]:
+            stops[e["arm"]["error"].split(":")[0].split()[-1]] += 1
+    return dict(stops)
+
+
+def summary(args: Args, units: list[dict]) -> dict:
+    """The tables of the first ``args.scenes`` rooms and ``args.episodes`` episodes of ``units``, in index order."""
+    scenes = sorted((u for u in units if u["unit"] == "scene" and u["k"] < args.scenes), key=lambda u: u["k"])
+    episodes = sorted((u for u in units if u["unit"] == "episode" and u["k"] < args.episodes), key=lambda u: u["k"])
+    attempts = [Attempt(**a) for u in scenes for a in u["attempts"]]
+    arm_attempts = [a for a in attempts if a.mode == "arm"]
+    wall = {m: sum(u["wall_s"][m] for u in scenes) for m in _modes(args.abstract)}
+    replayed = [e for e in episodes if "arm" in e]
+    result = {
+        "args": {k: str(v) for k, v in vars(args).items()},
+        "primitives": summarise(attempts),
+        "ik_ms_per_solve": 1e3 * sum(a.ik_s for a in arm_attempts) / max(1, sum(a.ik_solves for a in arm_attempts)),
+        "scene_wall_s": wall,
+        "episodes": episodes,
+        "episode_goals": {m: {"reached": sum(e[m]["goal"] for e in replayed), "of": len(replayed)}
+                          for m in _modes(args.abstract)},
+        "expert_failed": len(episodes) - len(replayed),
+        "arm_replay_stops": dict(sorted(_stops(replayed).items(), key=lambda kv: -kv[1])),
+    }
+    if args.abstract:
+        result["scene_wall_ratio_arm_over_abstract"] = wall["arm"] / max(1e-9, wall["abstract"])
     return result
 
 
@@ -314,6 +412,9 @@ def _print(result: dict) -> None:
               f"({result['scene_wall_s']})")
     for row in result["episodes"]:
         print("episode", row)
+    goals = ", ".join(f"{m} {g['reached']}/{g['of']}" for m, g in result["episode_goals"].items())
+    print(f"\nexpert demonstrations replayed, goal reached: {goals} (the expert failed to plan "
+          f"{result['expert_failed']}); arm-mode replays stopped at: {result['arm_replay_stops']}")
 
 
 def main() -> None:
