@@ -159,7 +159,8 @@ DATASET_FAMILIES = ("alfred", "navigation")
 #: Flags of one family's datasets that the other's refuse, by family.
 _FAMILY_FLAGS = {
     "alfred": {"depth": "--depth", "instance_masks": "--instance-masks", "distractors": "--distractors",
-               "target_copies": "--target-copies", "room_scale": "--room-scale"},
+               "target_copies": "--target-copies", "room_scale": "--room-scale",
+               "interaction_mode": "--interaction-mode"},
     "navigation": {"rooms": "--rooms", "frames": "--frames"},
 }
 
@@ -201,7 +202,8 @@ def cmd_generate(args: argparse.Namespace) -> int:
         return 0 if not summary["failed"] else 1
     options = GenerationOptions(args.size, args.size, args.depth, args.instance_masks,
                                 parse_scene_seeds(args.scene_seeds),
-                                Difficulty.parse(args.distractors, args.target_copies, args.room_scale))
+                                Difficulty.parse(args.distractors, args.target_copies, args.room_scale),
+                                args.interaction_mode or "abstract")
     summary = generate_dataset(args.out, counts, args.workers, options, progress=not args.quiet, backend=args.backend,
                                address=args.address)
     print(format_summary(summary))
@@ -404,6 +406,10 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--room-scale", metavar="X|MIN:MAX",
                    help="factors on the low and high end of each room type's width and depth ranges, for smaller or "
                    "larger floor plans (default 1)")
+    p.add_argument("--interaction-mode", choices=["abstract", "arm"], default=None,
+                   help="abstract: interactions by ALFRED's rule (default); arm: the expert's demonstration executed "
+                   "by the robot arm with inverse kinematics while it is recorded, kept only if the arm reaches the "
+                   "goal (slower: about a second of wall clock per interaction; docs/arm.md)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_generate)
 

@@ -119,8 +119,10 @@ class RecordedScene:
 @dataclass(frozen=True)
 class Trajectory:
     """A checked ``traj_data.json``. ``task`` is its ``task_type`` and ``pddl_params``; ``frame_size``
-    (height, width) is moca_sim's record of it, else ALFRED's 300×300; ``object_ids`` index instance
-    masks (empty in ALFRED's files); ``recorded`` is None for a file not written by moca_sim."""
+    (height, width) is moca_sim's record of it, else ALFRED's 300×300; ``interaction_mode`` is how its
+    interactions were executed (``moca_sim.interaction_mode``: ``"arm"`` for a dataset generated in arm
+    mode, else ``"abstract"``); ``object_ids`` index instance masks (empty in ALFRED's files);
+    ``recorded`` is None for a file not written by moca_sim."""
 
     path: Path
     task_id: str
@@ -132,6 +134,7 @@ class Trajectory:
     recorded: RecordedScene | None
     task: Task | None
     plan: Plan | None
+    interaction_mode: str = "abstract"
 
     @property
     def subgoals(self) -> list[str]:
@@ -233,7 +236,17 @@ class _Reader:
             recorded=self.recorded(scene) if "spec" in scene else None,
             task=self.task(data, required=plan is not None),
             plan=None if plan is None else self.plan(plan, frame_size),
+            interaction_mode=self.interaction_mode(meta),
         )
+
+    def interaction_mode(self, meta: dict) -> str:
+        from moca_sim.sim.simulator import INTERACTION_MODES
+
+        mode = self.get(meta, "moca_sim.interaction_mode", str, optional=True) or "abstract"
+        if mode not in INTERACTION_MODES:
+            raise self.fail("moca_sim.interaction_mode",
+                            f"must be one of {', '.join(INTERACTION_MODES)}, got {mode!r:.40}")
+        return mode
 
     def task(self, data: dict, required: bool) -> Task | None:
         """The task of ``task_type`` and ``pddl_params`` (a file with a plan must have both)."""

@@ -27,11 +27,11 @@ import time
 import traceback
 from collections import Counter, defaultdict
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 from moca_sim.data.splits import SCENE_SEEDS, SPLITS, TEST_SPLITS, check_scene_seeds, check_split, episode_seeds
-from moca_sim.errors import InvalidValueError
+from moca_sim.errors import InvalidValueError, check_choice
 from moca_sim.jobs import append_jsonl, keep_settings, make_folder, open_log, read_jsonl, run_jobs, worker_count
 from moca_sim.tasks.episode import Difficulty
 
@@ -43,7 +43,10 @@ MAX_DRAWS = 6
 class GenerationOptions:
     """What every trial of a dataset is drawn and rendered with (fixed for the dataset's lifetime):
     the frames, the scene seeds each split draws its floor plans from (:data:`splits.SCENE_SEEDS`,
-    :func:`splits.parse_scene_seeds`) and the scenes' difficulty."""
+    :func:`splits.parse_scene_seeds`), the scenes' difficulty, and how the recorded demonstration's
+    interactions are executed: ``"abstract"`` (ALFRED's rule) or ``"arm"`` (the expert plans in
+    abstract mode, its actions and masks are executed by the robot arm while the frames are
+    recorded, and the trial is kept only if the arm reaches the goal)."""
 
     width: int = 300
     height: int = 300
@@ -51,6 +54,12 @@ class GenerationOptions:
     instance_masks: bool = False
     scene_seeds: dict[str, tuple[int, int]] = field(default_factory=lambda: dict(SCENE_SEEDS), hash=False)
     difficulty: Difficulty = Difficulty()
+    interaction_mode: str = "abstract"
+
+    def __post_init__(self) -> None:
+        from moca_sim.sim.simulator import INTERACTION_MODES
+
+        check_choice("interaction mode", self.interaction_mode, INTERACTION_MODES)
 
 
 def trial_id(split: str, index: int) -> str:
@@ -67,7 +76,8 @@ def generate_trial(out: Path, split: str, index: int, options: GenerationOptions
 
     t0 = time.perf_counter()
     task_type, room_type, scene_seed, trial_seed, style = episode_seeds(split, index, options.scene_seeds)
-    config = SimConfig(width=options.width, height=options.height)
+    config = SimConfig(width=options.width, height=options.height)  # the expert plans in abstract mode
+    recording = replace(config, interaction_mode=options.interaction_mode)
     discarded = []
     for draw in range(MAX_DRAWS):
         episode = sample_episode(room_type, scene_seed, trial_seed * MAX_DRAWS + draw, style, task_type,
@@ -78,8 +88,10 @@ def generate_trial(out: Path, split: str, index: int, options: GenerationOptions
             demo = solve(sim, episode.task)
             annotations = annotate(episode.task, episode.spec, demo, seed=trial_seed)
             meta = {"split": split, "index": index, "draw": draw}
+            if options.interaction_mode != "abstract":  # an abstract trial's file is as it always was
+                meta["interaction_mode"] = options.interaction_mode
             trial = record_trial(episode, demo, annotations, trial_id(split, index), meta,
-                                 depth=options.depth, instances=options.instance_masks, sim=sim)
+                                 depth=options.depth, instances=options.instance_masks, sim=_simulator(recording))
         except (PlanningError, ReplayError) as e:
             discarded.append({"task": asdict(episode.task), "reason": str(e)})
             continue

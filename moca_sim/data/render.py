@@ -43,15 +43,13 @@ def render_trial(folder: str | Path, depth: bool = False, instances: bool = Fals
 
     Raises :class:`~moca_sim.data.trajectory.ReplayError` if a step fails or the goal is not reached."""
     from moca_sim.data.generate import _simulator
-    from moca_sim.data.trajectory import ReplayError, Trial, _write_frames, load_episode, read_traj
-    from moca_sim.sim.simulator import SimConfig
+    from moca_sim.data.trajectory import ReplayError, Trial, _write_frames, load_episode, read_traj, replay_config
     from moca_sim.tasks.goals import goal_conditions
 
     folder = Path(folder)
     traj = read_traj(folder / "traj_data.json")
     episode, start = load_episode(traj)
-    height, width = traj.frame_size
-    sim = _simulator(SimConfig(width=width, height=height))
+    sim = _simulator(replay_config(traj))
     rgb, depths, segs = [], [], []
 
     def grab(event) -> None:

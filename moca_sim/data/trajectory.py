@@ -270,13 +270,19 @@ def load_episode(traj: Trajectory) -> tuple[Episode, AgentPose]:
     return Episode(traj.task, spec, traj.recorded.random_seed), traj.recorded.start
 
 
+def replay_config(traj: Trajectory) -> SimConfig:
+    """The simulator a trajectory replays in: its frame size and its interaction mode (arm or abstract)."""
+    h, w = traj.frame_size
+    return SimConfig(width=w, height=h, interaction_mode=traj.interaction_mode)
+
+
 def replay_trial(folder: str | Path, config: SimConfig | None = None) -> GoalProgress:
-    """Replay a written trial from its ``traj_data.json`` alone (actions and masks); the goal progress reached."""
+    """Replay a written trial from its ``traj_data.json`` alone (actions and masks), in the simulator it was
+    recorded in (:func:`replay_config`) unless ``config`` says otherwise; the goal progress reached."""
     traj = read_traj(Path(folder) / "traj_data.json")
     plan = traj.expert()
     episode, start = load_episode(traj)
-    h, w = traj.frame_size
-    config = config or SimConfig(width=w, height=h)
+    config = config or replay_config(traj)
     with Simulator(config) as sim:
         sim.reset(episode.spec, pose=start)
         for k, step in enumerate(plan.low_actions):

@@ -129,6 +129,9 @@ class AlfredEnv(gymnasium.Env[dict[str, np.ndarray], dict[str, Any]]):
     ``vocab`` numbers the words (a :class:`~moca_sim.language.vocab.Vocab`, the path of a saved
     one, or None for :func:`~moca_sim.envs.language.template_vocab`); longer token sequences than
     ``goal_length`` / ``instructions_length`` are cut (``info["language_truncated"]``).
+    ``interaction_mode="arm"`` executes every interaction with the robot arm (``docs/arm.md``): the same
+    actions and mask rule, each succeeding only if its physical outcome holds; the default,
+    ``"abstract"``, is ALFRED's rule.
 
     ``info`` holds ``task_id``, ``task_type``, ``source``, ``annotation``, ``goal`` and
     ``instructions`` (the text), ``goal_satisfied`` and ``goal_total`` (goal conditions),
@@ -160,7 +163,12 @@ class AlfredEnv(gymnasium.Env[dict[str, np.ndarray], dict[str, Any]]):
         goal_length: int = 32,
         instructions_length: int = 320,
         render_mode: str | None = None,
+        interaction_mode: str = "abstract",
     ):
+        from moca_sim.sim.simulator import INTERACTION_MODES
+
+        check_choice("interaction mode", interaction_mode, INTERACTION_MODES)
+        self.interaction_mode = interaction_mode
         self.room_types = _check_room_types(room_types)
         self.task_types = _check_task_types(task_types, self.room_types)
         self.style_split = check_split(style_split)
@@ -190,7 +198,7 @@ class AlfredEnv(gymnasium.Env[dict[str, np.ndarray], dict[str, Any]]):
         self.action_space = spaces.Dict(
             {"action": spaces.Discrete(len(ACTIONS)), "mask": spaces.MultiBinary([self.height, self.width])}
         )
-        self.sim = Simulator(SimConfig(width=self.width, height=self.height))
+        self.sim = Simulator(SimConfig(width=self.width, height=self.height, interaction_mode=self.interaction_mode))
         self.episode: EnvEpisode | None = None
         self.progress: TaskProgress | None = None
         self.failures = 0

@@ -86,13 +86,16 @@ def _close_worker() -> None:
     _worker.clear()
 
 
-def _simulator(frame_size: tuple[int, int]):
-    from moca_sim.sim.simulator import SimConfig, Simulator
+def _simulator(trial):
+    """This worker's simulator for the trial's frame size and interaction mode (made once, reset per episode)."""
+    from moca_sim.data.trajectory import replay_config
+    from moca_sim.sim.simulator import Simulator
 
+    config = replay_config(trial.answers)
     sims = _worker["sims"]
-    if frame_size not in sims:
-        sims[frame_size] = Simulator(SimConfig(width=frame_size[1], height=frame_size[0]))
-    return sims[frame_size]
+    if config not in sims:
+        sims[config] = Simulator(config)
+    return sims[config]
 
 
 def _job(job: tuple[str, int | None]) -> dict:
@@ -104,7 +107,7 @@ def _job(job: tuple[str, int | None]) -> dict:
     data = Path(s.data)
     try:
         trial = load_trial(data, data / rel, s.split)
-        sim = _simulator(trial.frame_size)
+        sim = _simulator(trial)
         if k is None:
             return run_episode(sim, _worker["agent"], trial, s.annotation, s.max_steps, s.max_fails)
         record = run_subgoal(sim, _worker["agent"], trial, k, s.annotation, s.max_steps, s.max_fails)

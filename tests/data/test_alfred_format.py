@@ -49,6 +49,7 @@ def test_the_real_alfred_example_reads_and_its_masks_decode():
     assert traj.task.task_type == "pick_and_place_simple" and traj.task.object_target == "Book"
     assert traj.subgoals[0] == "GotoLocation" and len(traj.annotations) >= 3
     assert traj.frame_size == (300, 300) and traj.recorded is None and traj.floor_plan == RAW["scene"]["floor_plan"]
+    assert traj.interaction_mode == "abstract"  # ALFRED's own files: its abstract interactions
     assert traj.plan.high_pddl[0].location.rotation == 90 and traj.plan.high_pddl[3].receptacle_id.startswith("Sofa|")
     assert len(traj.images) == len(RAW["images"]) and traj.images[-1].low_idx == 28
     for step, low in zip(RAW["plan"]["low_actions"], traj.plan.low_actions, strict=True):
@@ -123,6 +124,8 @@ BAD_FILES = [
     (lambda d: d["images"][0].update(low_idx=-1), "images[0].low_idx", "non-negative"),
     (lambda d: d.update(moca_sim={"frame_size": [0, 300]}), "moca_sim.frame_size", "[height, width]"),
     (lambda d: d.update(moca_sim={"frame_size": [300, 300.0]}), "moca_sim.frame_size", "[height, width]"),
+    (lambda d: d.update(moca_sim={"interaction_mode": "telekinesis"}), "moca_sim.interaction_mode",
+     "must be one of abstract, arm, got 'telekinesis'"),
     (lambda d: _moca_scene(d, rotation=45), "scene.init_action", "rotation 45"),
     (lambda d: _moca_scene(d, cell=[1]), "scene.init_action", "cell [1]"),
     (lambda d: _moca_scene(d) or d["scene"].pop("random_seed"), "scene.random_seed", "is missing"),
