@@ -137,6 +137,27 @@ def expert_demo(out: Path, index: int, size: int) -> Path:
     return trial
 
 
+#: The demo's first arm-mode index: with the default seed and 300×300 frames, train indices 0–2 draw only tasks
+#: the arm does not carry out (measured), index 3 one it does.
+ARM_DEMO_INDEX = 3
+
+
+def arm_demo(out: Path, index: int, size: int, tries: int = 4) -> tuple[Path, Path]:
+    """The demo's arm-mode trial: the first of train indices ``index`` .. ``index + tries - 1`` whose task the
+    arm carries out (the expert's plan executed by the arm), written under ``out``, and its video of the arm at
+    work; (the trial folder, the video)."""
+    from moca_sim.data.generate import GenerationOptions, generate_trial
+    from moca_sim.viz.arm_video import arm_trial_video
+
+    options = GenerationOptions(width=size, height=size, interaction_mode="arm")
+    for k in range(index, index + tries):
+        record = generate_trial(out, "train", k, options)
+        if record["status"] == "saved":
+            trial = out / record["path"]
+            return trial, arm_trial_video(trial)
+    raise MocaSimError(f"the arm carried out none of the tasks of demo indices {index}..{index + tries - 1}")
+
+
 def cmd_demo(args: argparse.Namespace) -> int:
     from moca_sim.data.alfred_format import read_traj
 
@@ -150,6 +171,12 @@ def cmd_demo(args: argparse.Namespace) -> int:
     print(f"expert trial: {traj.task.task_type} in {traj.floor_plan}, {len(traj.expert().low_actions)} actions, "
           f"goal reached on replay\n  goal: {traj.annotations[0].task_desc}\n"
           f"  -> {trial / 'traj_data.json'}, {trial / 'video.mp4'}")
+    arm_trial, arm_video = arm_demo(out / "arm", args.seed + ARM_DEMO_INDEX, args.size)
+    arm_traj = read_traj(arm_trial / "traj_data.json")
+    print(f"arm-mode trial: {arm_traj.task.task_type} in {arm_traj.floor_plan}, {len(arm_traj.expert().low_actions)} "
+          f"actions executed by the robot arm (inverse kinematics, physics)\n"
+          f"  goal: {arm_traj.annotations[0].task_desc}\n"
+          f"  -> {arm_video} (the egocentric view and the robot from behind, as it moves)")
     print(f"demo written to {out.resolve()}")
     return 0
 

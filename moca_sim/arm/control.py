@@ -11,6 +11,7 @@ actions; :mod:`moca_sim.arm.primitives` builds the skills from these motions.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import mink
@@ -95,6 +96,8 @@ class Arm:
         self.steps_per_tick = max(1, int(round(CONTROL_DT / self.model.opt.timestep)))
         self.stats = MotionStats()
         self.tray: str | None = None  # what lies on the robot's tray (set there by the skills)
+        #: Called with the arm after every control tick (None: nothing): a video's camera, a logger.
+        self.observer: Callable[[Arm], None] | None = None
         self._checker: Checker | None = None
         self._robot_geoms = set(int(g) for g in self.ids.geoms)
         self._pads = self.ids.pads
@@ -205,6 +208,8 @@ class Arm:
         self.stats.wall_seconds += time.perf_counter() - start
         self.stats.sim_seconds += CONTROL_DT * n
         self.stats.ticks += n
+        if self.observer is not None:
+            self.observer(self)
 
     def settle(self, target: mink.SE3 | None = None, timeout: float = SETTLE_TIME) -> float:
         """Tick until the arm's joints are still (and the tool centre point at ``target``, if given);

@@ -46,6 +46,8 @@ class ArmMode:
         self.ik = ArmIK()
         self.arm: Arm | None = None
         self.grasp_kind = "top"
+        #: Given to every model's :class:`Arm` (:attr:`Arm.observer`): called after each control tick.
+        self.observer = None
 
     @staticmethod
     def extend(mj: mujoco.MjSpec) -> None:
@@ -60,9 +62,17 @@ class ArmMode:
         sim = self.sim
         restore_servos(sim.built.model)
         self.arm = Arm(sim.built, sim.data, self.ik)
+        self.arm.observer = self.observer
         self.arm.place_base(np.array([*PARK, 0.0]))
         self.arm.set_arm(posture(self.arm, "stow"), fingers=FINGER_OPEN)
         mujoco.mj_forward(sim.built.model, sim.data)
+
+    def watch(self, observer) -> None:
+        """Call ``observer(arm)`` after every control tick, in this model and in every one built after it (a
+        slice rebuilds the model); None stops."""
+        self.observer = observer
+        if self.arm is not None:
+            self.arm.observer = observer
 
     def home(self) -> np.ndarray:
         """The base pose (x, y, yaw) of the agent's grid pose."""

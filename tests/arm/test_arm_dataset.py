@@ -66,3 +66,32 @@ def test_the_harness_evaluates_an_arm_trial_in_arm_mode(arm_trial, tmp_path, mon
     summary = evaluate(EvalSettings("expert", str(folder.parents[2]), "train"), tmp_path / "eval", progress=False)
     assert made == ["arm"]  # the episode ran in the mode its trial was recorded in
     assert summary["episodes"] == 1 and summary["success_rate"] == 1.0  # the expert's actions, run by the arm
+
+
+def test_the_arm_video_films_the_motion_between_actions(arm_trial, tmp_path):
+    from moca_sim.viz.arm_video import arm_trial_video
+
+    folder, record = arm_trial
+    path = arm_trial_video(folder, tmp_path / "arm.mp4", fps=5)
+    capture = cv2.VideoCapture(str(path))
+    frames = []
+    while True:
+        ok, frame = capture.read()
+        if not ok:
+            break
+        frames.append(frame.astype(int))
+    assert len(frames) > 2 * (record["steps"] + 1)  # frames while the arm moves, not one per action
+    body = [f[f.shape[0] // 4:] for f in frames]  # below the captions
+    moving = sum(np.abs(a - b).mean() > 1.0 for a, b in zip(body, body[1:]))
+    assert moving > record["steps"]  # the picture changes from frame to frame, within interactions too
+    half = frames[0].shape[1] // 2
+    assert np.abs(body[0][:, :half] - body[0][:, half:2 * half]).mean() > 10  # two different views side by side
+
+
+def test_an_abstract_trial_has_no_arm_video(tmp_path):
+    from moca_sim.errors import InvalidValueError
+    from moca_sim.viz.arm_video import arm_trial_video
+
+    record = generate_trial(tmp_path, "train", 0, GenerationOptions(width=SIZE, height=SIZE))
+    with pytest.raises(InvalidValueError, match="recorded in abstract mode"):
+        arm_trial_video(tmp_path / record["path"])
