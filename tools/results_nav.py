@@ -33,7 +33,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import doc_sections  # noqa: E402
-from run_records import Training, add_arguments, open_records, run_trainings, save  # noqa: E402
+from run_records import Training, add_arguments, open_records, positive, run_trainings, save  # noqa: E402
 
 SPLITS = ("valid_seen", "valid_unseen")
 COLUMNS = (("goal_progress", "GP (m)"), ("success", "SR"), ("oracle_success", "OSR"), ("spl", "SPL"),
@@ -184,15 +184,13 @@ def main(argv: list[str] | None = None) -> str:
                                 formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
     p.add_argument("--out", default="out/results_nav", help="runs, evaluations and table.md (default out/results_nav)")
     p.add_argument("--config", choices=["cpu", "paper", "tiny"], default="cpu", help="every trainer's --config")
-    p.add_argument("--episodes", type=int, default=100, help="episodes per split (default 100)")
+    p.add_argument("--episodes", type=positive, default=100, help="episodes per split (default 100)")
     p.add_argument("--seed", type=int, default=0, help="the evaluation episodes' seed (default 0)")
     add_arguments(p, "results/nav")
     p.add_argument("--docs", default="docs/results.md", help="the results page whose section this writes")
     p.add_argument("--no-docs", action="store_true", help="write table.md only, not the docs section")
     p.add_argument("--dry-run", action="store_true", help="print the training commands and stop")
     args = p.parse_args(argv)
-    if args.episodes < 1 or args.jobs < 1:
-        p.error(f"--episodes and --jobs must be at least 1, got {args.episodes} and {args.jobs}")
     out = Path(args.out)
     if args.dry_run:
         for training in trainings(out, args.config):

@@ -39,7 +39,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import doc_sections  # noqa: E402
 import results_nav  # noqa: E402
-from run_records import Training, add_arguments, open_records, run_trainings, save  # noqa: E402
+from run_records import Training, add_arguments, open_records, positive, run_trainings, save  # noqa: E402
 
 SPLITS = ("valid_seen", "valid_unseen")
 COLUMNS = (("goal_progress", "GP (m)", 2), ("success", "SR", 2), ("oracle_success", "OSR", 2), ("spl", "SPL", 2),
@@ -227,7 +227,7 @@ def main(argv: list[str] | None = None) -> str:
     p.add_argument("--detector", default=None,
                    help="the mask generator checkpoint SCoA detects with (default: the config's: 'reference', the "
                    "committed one, for cpu and paper; an untrained seeded one for tiny)")
-    p.add_argument("--episodes", type=int, default=50, help="episodes per split (default 50)")
+    p.add_argument("--episodes", type=positive, default=50, help="episodes per split (default 50)")
     p.add_argument("--rooms", type=int, default=4, help="rooms of the evaluation houses (default 4)")
     p.add_argument("--seed", type=int, default=0, help="the evaluation episodes' seed (default 0)")
     p.add_argument("--nav-out", default="out/results_nav",
@@ -239,8 +239,6 @@ def main(argv: list[str] | None = None) -> str:
     p.add_argument("--no-docs", action="store_true", help="write table.md only, not the docs section")
     p.add_argument("--dry-run", action="store_true", help="print the training commands and stop")
     args = p.parse_args(argv)
-    if args.episodes < 1 or args.jobs < 1:
-        p.error(f"--episodes and --jobs must be at least 1, got {args.episodes} and {args.jobs}")
     out, nav_out = Path(args.out), Path(args.nav_out)
     if args.dry_run:
         for row in trained_rows():

@@ -18,10 +18,14 @@ the next one.
 
 from __future__ import annotations
 
+import argparse
 import io
 import json
 import shutil
+import subprocess
+import sys
 import tarfile
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -152,10 +156,6 @@ def run_trainings(trainings: list[Training], out: Path, records: Path | None, jo
     A training that fails is reported at once; the others running go on to their end, no new one starts, and
     then SystemExit names the failed commands and their logs. An interrupt (Ctrl-C) stops every training (each
     keeps its last checkpoint), copies what they wrote into ``records`` and is raised again."""
-    import subprocess
-    import sys
-    import time
-
     waiting = [t for t in trainings if not t.finished]
     for t in waiting:
         missing = [a for a in t.after if not any(a == w.run for w in trainings)]
@@ -204,13 +204,24 @@ def run_trainings(trainings: list[Training], out: Path, records: Path | None, jo
     return started
 
 
+def positive(text: str) -> int:
+    """An argparse type: a whole number of at least 1 (``--episodes``, ``--jobs``)."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be a whole number of at least 1, got {text!r}")
+    return value
+
+
 def add_arguments(parser, default: str) -> None:
     """Add ``--records`` (default ``default``) and ``--jobs`` to a results tool's ``parser``."""
     parser.add_argument("--records", default=default,
                         help="the run's records, kept in git: restored into --out first, every training's folder "
                         f"copied in as it is written, every evaluated episode as it ends (default {default}; '' for "
                         "none)")
-    parser.add_argument("--jobs", type=int, default=2, help="trainings at once (default 2, one per core)")
+    parser.add_argument("--jobs", type=positive, default=2, help="trainings at once (default 2, one per core)")
 
 
 def open_records(out: Path, records: str, settings: dict) -> Path | None:
