@@ -79,7 +79,8 @@ class ILConfig:
             raise UnknownNameError("forcing", self.forcing, FORCING)
 
 
-#: Sized for a 2-core CPU: the small policy, batches of 4 episodes, 1,000 steps (about 1–2 hours).
+#: Sized for a 2-core CPU: the small policy, batches of 4 episodes, 1,000 steps (about 30 minutes with another
+#: training beside it).
 CPU = ILConfig()
 #: R2R's Seq2Seq settings: hidden 512, word embedding 256, batches of 100 episodes, 20,000 steps, student forcing,
 #: Adam 1e-4 (meant for a GPU and many environment workers).

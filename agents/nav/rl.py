@@ -61,7 +61,7 @@ class RLConfig:
     n_envs: int = 2
     vec: str = "subproc"
     n_steps: int = 16
-    timesteps: int = 100_000
+    timesteps: int = 40_000
     max_steps: int | None = None
     lr: float = 7e-4
     gamma: float = 0.99
@@ -85,8 +85,8 @@ class RLConfig:
 
 _TINY = dict(sizes=TINY_POLICY, env=TINY_ENV, n_envs=2, vec="dummy", timesteps=200, save_every=2,
              valid_episodes=2, seed=0)
-#: Per algorithm: ``cpu`` (a 2-core machine, 100,000 steps), ``paper`` (8 workers, 2 M steps, the larger
-#: policy) and ``tiny`` (the tests).
+#: Per algorithm: ``cpu`` (a 2-core machine, 40,000 steps: about an hour with another training beside it),
+#: ``paper`` (8 workers, 2 M steps, the larger policy) and ``tiny`` (the tests).
 CONFIGS = {
     "a2c": {
         "cpu": RLConfig(),
