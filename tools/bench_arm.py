@@ -39,7 +39,7 @@ import json
 import multiprocessing
 import time
 from collections import defaultdict
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
@@ -56,24 +56,24 @@ from moca_sim.tasks.goals import goal_conditions
 KNIVES = ("Knife", "ButterKnife")
 
 
+def _option(default, help: str):
+    """A field of :class:`Args`: its default and its ``--help`` line."""
+    return field(default=default, metadata={"help": help})
+
+
 @dataclass
 class Args:
-    scenes: int = 4
-    """rooms to try the primitives in (room types in turn)"""
-    per_scene: int = 3
-    """attempts of each primitive per room"""
-    seed: int = 0
-    """first scene seed"""
-    episodes: int = 2
-    """expert episodes replayed in both modes"""
-    size: int = 96
-    """frame side (pixels)"""
-    abstract: bool = True
-    """also make the same attempts in abstract mode (the baseline)"""
-    workers: int = 1
-    """processes sharing the rooms and episodes"""
-    out: Path | None = None
-    """where to write the JSON results (and, beside it, the log of finished units a rerun resumes from)"""
+    """The benchmark's settings, one command-line option each."""
+
+    scenes: int = _option(4, "rooms to try the primitives in (room types in turn)")
+    per_scene: int = _option(3, "attempts of each primitive per room")
+    seed: int = _option(0, "first scene seed")
+    episodes: int = _option(2, "expert episodes replayed in both modes")
+    size: int = _option(96, "frame side (pixels)")
+    abstract: bool = _option(True, "also make the same attempts in abstract mode (the baseline)")
+    workers: int = _option(1, "processes sharing the rooms and episodes")
+    out: Path | None = _option(None, "where to write the JSON results (and, beside it, the log of finished units a "
+                                     "rerun resumes from)")
 
 
 @dataclass
@@ -418,13 +418,14 @@ def _print(result: dict) -> None:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    for name, default in vars(Args()).items():
-        kind = type(default) if default is not None else Path
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0],
+                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    for f in fields(Args):
+        flag, kind = f"--{f.name.replace('_', '-')}", type(f.default) if f.default is not None else Path
         if kind is bool:
-            parser.add_argument(f"--{name.replace('_', '-')}", action=argparse.BooleanOptionalAction, default=default)
+            parser.add_argument(flag, action=argparse.BooleanOptionalAction, default=f.default, help=f.metadata["help"])
         else:
-            parser.add_argument(f"--{name.replace('_', '-')}", type=kind, default=default)
+            parser.add_argument(flag, type=kind, default=f.default, help=f.metadata["help"])
     run(Args(**vars(parser.parse_args())))
 
 
