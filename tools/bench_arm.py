@@ -9,7 +9,8 @@ each target (``moca_sim.expert.planner.interaction_pose``) and acts by object id
            the one it came from where there is one (by receptacle class)
   open     OpenObject, then close (CloseObject) on up to ``--per-scene`` doors and drawers (by fixture class)
   toggle   ToggleObjectOn or Off (whichever applies) on up to ``--per-scene`` switches (by class)
-  slice    pick up a knife, then SliceObject on a sliceable object (by object class)
+  slice    pick up a knife, then SliceObject, the knife in hand, on up to ``--per-scene`` sliceable objects
+           that can be reached (by object class)
 
 Each attempt records success, the error message, the simulated seconds of robot motion and the
 wall-clock seconds of the step, and the IK's QP solves and their time. The same attempts are made
@@ -193,11 +194,16 @@ def bench_scene(sim: Simulator, spec, rng: np.random.Generator, per_scene: int, 
         sim.teleport(pose)
         if not rec.step(sim, "pickup", "PickupObject", knife, built.type_of(knife)):
             continue
-        for oid in food[:1]:
+        done = 0
+        for oid in food:
+            if done == per_scene:
+                break
             pose = _pose_for(sim, oid)
-            if pose is not None:
-                sim.teleport(pose)
-                rec.step(sim, "slice", "SliceObject", oid, sim.built.type_of(oid))
+            if pose is None:
+                continue
+            done += 1
+            sim.teleport(pose)
+            rec.step(sim, "slice", "SliceObject", oid, sim.built.type_of(oid))
         _empty_hand(sim, spec)
 
 
