@@ -1,8 +1,9 @@
 """The navigation policy every navigation trainer shares (R2R's Seq2Seq agent, sized for a CPU).
 
-At step t, :class:`NavCore` reads the egocentric frame (a small CNN trained here from scratch: the mask
-generator's ResNet backbone is being retrained and is not available, and a navigation policy needs far
-less than it), the previous action (an embedding; :data:`START` before the first), and the instruction and
+At step t, :class:`NavCore` reads the egocentric frame (a small CNN trained here from scratch, rather than
+the mask generator's frozen ResNet-18 trunk: the CNN encodes a 64×64 frame in 0.5 ms, the trunk (width 0.5,
+at its 128×128 input) in 14 ms, one thread on a loaded 2-core machine, and the trainers encode every frame
+of every episode they walk), the previous action (an embedding; :data:`START` before the first), and the instruction and
 the dialog so far (token ids: an embedding and a 1-D convolution over them, one key per token, plus a
 learned "nothing" key, so that an empty dialog or the vision-only variant still has something to attend
 to). An ``LSTMCell`` over ``[frame; previous action]`` carries the state; its hidden state attends over
