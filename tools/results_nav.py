@@ -56,12 +56,20 @@ class Row:
 ROWS = (
     Row("Shortest path (ceiling)", None, ("shortest_path",)),
     Row("Random (floor)", None, ("random",)),
-    Row("Seq2Seq, vision only", "il_vision", ("nav-il", "--modality", "vision")),
-    Row("Seq2Seq, instruction/dialog only", "il_language", ("nav-il", "--modality", "language")),
-    Row("Seq2Seq (teacher forcing)", "il", ("nav-il",)),
+    Row("Seq2Seq teacher forcing, vision only", "il_vision",
+        ("nav-il", "--forcing", "teacher", "--modality", "vision")),
+    Row("Seq2Seq teacher forcing, instruction/dialog only", "il_language",
+        ("nav-il", "--forcing", "teacher", "--modality", "language")),
+    Row("Seq2Seq teacher forcing", "il", ("nav-il", "--forcing", "teacher")),
+    Row("Seq2Seq student forcing, vision only", "il_student_vision",
+        ("nav-il", "--forcing", "student", "--modality", "vision")),
+    Row("Seq2Seq student forcing, instruction/dialog only", "il_student_language",
+        ("nav-il", "--forcing", "student", "--modality", "language")),
+    Row("Seq2Seq student forcing", "il_student", ("nav-il", "--forcing", "student")),
     Row("A2C", "a2c", ("a2c",)),
     Row("TRPO", "trpo", ("trpo",)),
-    Row("IL + A2C (Seq2Seq, then A2C)", "il_a2c", ("a2c", "--init", "{runs}/il/checkpoint.pt"), ("il",)),
+    Row("IL + A2C (Seq2Seq student forcing, then A2C)", "il_a2c", ("a2c", "--init", "{runs}/il_student/checkpoint.pt"),
+        ("il_student",)),
 )
 
 

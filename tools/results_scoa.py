@@ -63,8 +63,9 @@ class Row:
 
 SCOA = ("scoa",)
 ROWS: tuple[Row, ...] = (
-    Row("Seq2Seq, vision only (#10)", "il_vision", "il_vision", ("nav-il", "--modality", "vision")),
-    Row("Seq2Seq (#10)", "il", "il", ("nav-il",)),
+    Row("Seq2Seq student forcing, vision only (#10)", "il_student_vision", "il_student_vision",
+        ("nav-il", "--forcing", "student", "--modality", "vision")),
+    Row("Seq2Seq student forcing (#10)", "il_student", "il_student", ("nav-il", "--forcing", "student")),
     Row("Never ask", "never", "scoa", SCOA, gate="never"),
     Row("Random ask (at SCoA's rate)", "random", "scoa", SCOA, gate="random"),
     Row("Always ask", "always", "scoa", SCOA, gate="always"),

@@ -27,6 +27,7 @@ def test_results_nav_lists_one_training_command_per_trained_row(tmp_path, capsys
     results_nav = tool("results_nav")
     results_nav.main(["--dry-run", "--config", "tiny", "--out", str(tmp_path)])
     commands = capsys.readouterr().out.strip().splitlines()
-    assert len(commands) == sum(1 for row in results_nav.ROWS if row.run) == 6
+    assert len(commands) == sum(1 for row in results_nav.ROWS if row.run) == 9
     assert any("--modality vision" in c for c in commands) and any("trpo" in c for c in commands)
-    assert any(f"--init {tmp_path}/runs/il/checkpoint.pt" in c for c in commands)
+    assert any(f"--init {tmp_path}/runs/il_student/checkpoint.pt" in c for c in commands)
+    assert any("--forcing student" in c for c in commands) and any("--forcing teacher" in c for c in commands)
