@@ -28,6 +28,10 @@ so it runs in its own environment, ``.venv-robosuite`` at the repository's root,
 use (``python -m venv`` and ``pip install robosuite mujoco==3.3.*``); where it cannot be made or
 run, the comparison is skipped with the reason (``--no-robosuite`` skips it outright).
 
+Resets: resets/s at 64×64 through ``--rooms`` scenes, ``--rounds`` times; the rounds after the first start
+from the simulator's kept compiled models (``moca_sim.sim.simulator.BUILD_CACHE``), against the same rounds
+compiling every scene again, in the same run.
+
 Then, in a fresh process at 300×300: peak (VmHWM) and current (VmRSS) resident memory after
 building both scenes once, after ``--steps`` random actions and after ``--resets`` scene
 resets, then as many again (a leak grows in both; a pool the allocator keeps does not); growth over
@@ -312,6 +316,32 @@ def _grid_views(spec: SceneSpec, n: int, seed: int, eye_height: float) -> list[V
                       int(rng.choice([0, 30]))).view(eye_height) for _ in range(n)]
 
 
+def reset_table(rooms: int, rounds: int, seed: int) -> None:
+    """Resets per second at 64×64 through ``rooms`` scenes (seeds 0.. of every room type in turn), ``rounds``
+    times: the first round compiles every scene; the later ones start from the simulator's kept copies
+    (``BUILD_CACHE``), against the same later rounds with nothing kept (``BUILD_CACHE = 0``), in this run."""
+    from moca_sim.sim import simulator as simulator_module
+
+    specs = [generate_scene(ROOM_TYPES[k % len(ROOM_TYPES)], k // len(ROOM_TYPES)) for k in range(rooms)]
+    kept = simulator_module.BUILD_CACHE
+    rates = {}
+    for label, cache in (("kept", kept), ("compiled", 0)):
+        simulator_module.BUILD_CACHE = cache
+        try:
+            with Simulator(SimConfig(width=64, height=64)) as sim:
+                for spec in specs:  # the first round: every scene compiled (and kept, where the cache is on)
+                    sim.reset(spec, seed=seed)
+                start = time.perf_counter()
+                for _ in range(rounds - 1):
+                    for spec in specs:
+                        sim.reset(spec, seed=seed)
+                rates[label] = (rounds - 1) * rooms / (time.perf_counter() - start)
+        finally:
+            simulator_module.BUILD_CACHE = kept
+    print(f"\nresets/s at 64x64 over {rooms} rooms, rounds 2..{rounds}: compiled each time {rates['compiled']:.1f}, "
+          f"from the kept models (BUILD_CACHE {kept}) {rates['kept']:.1f}: {rates['kept'] / rates['compiled']:.2f}x")
+
+
 def merge_table(frames: int, seed: int) -> None:
     """Print, for every frame size and room type (seed 0), the geoms drawn and the median ms of a bare render
     of the settled scene built without and with merged geoms, over ``frames`` viewpoints, each drawn by both
@@ -523,19 +553,23 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=5000, help="random actions of the memory run (default 5000)")
     ap.add_argument("--resets", type=int, default=50, help="scene resets of the memory run (default 50)")
     ap.add_argument("--seed", type=int, default=0, help="seed of the agent's start and the random actions (default 0)")
+    ap.add_argument("--rooms", type=int, default=8, help="scenes of the reset table (default 8)")
+    ap.add_argument("--rounds", type=int, default=4, help="rounds through them (default 4; the first compiles)")
     ap.add_argument(
-        "--quick", action="store_true", help="a short smoke run: 30 frames, 6 interactions, 200 steps, 3 resets"
+        "--quick", action="store_true",
+        help="a short smoke run: 30 frames, 6 interactions, 200 steps, 3 resets, 4 rooms twice",
     )
     ap.add_argument("--no-robosuite", action="store_true", help="skip the side-by-side with robosuite's Lift")
     args = ap.parse_args()
     if args.quick:
-        args.frames, args.interactions, args.steps, args.resets = 30, 6, 200, 3
+        args.frames, args.interactions, args.steps, args.resets, args.rooms, args.rounds = 30, 6, 200, 3, 4, 2
 
     print(f"MUJOCO_GL={os.environ.get('MUJOCO_GL')}; cost = one step's time in bare renders of the same frame size, "
           "scene and look")
     specs = {room: generate_scene(room, 0) for room in ROOMS}
     speed_table(specs, args.frames, args.interactions, args.seed)
     merge_table(args.frames, args.seed)
+    reset_table(args.rooms, args.rounds, args.seed)
     if not args.no_robosuite:
         robosuite_table(args.frames, args.seed)
     memory_table(args.steps, args.resets, args.seed)

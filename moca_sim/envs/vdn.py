@@ -145,7 +145,7 @@ class SceneSource(Protocol):
     def __call__(self, rng: np.random.Generator) -> SceneSpec: ...
 
 
-@lru_cache(maxsize=32)
+@lru_cache(maxsize=128)  # the train split's 80 rooms and the valid splits'
 def _room_scene(room_type: str, seed: int, style_split: str) -> SceneSpec:
     return generate_scene(room_type, seed, style_split)
 

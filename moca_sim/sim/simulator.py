@@ -11,10 +11,12 @@ current state are computed only when asked for (``depth()``, ``instance_segmenta
 
 from __future__ import annotations
 
+import copy
 import math
+from collections import OrderedDict
 from collections.abc import Callable, Mapping
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from types import MappingProxyType
 from typing import Any
 
@@ -40,6 +42,9 @@ _SETTINGS = alfred_tables()["simulator_settings"]
 AGENT_BODY = "agent"
 #: How much smaller than the frame :meth:`Simulator.segmentation_from` renders (per side).
 PROBE_SCALE = 2
+#: How many compiled scenes a simulator keeps for its next resets (:meth:`Simulator._build`): a room's model is
+#: a few MB and compiling it takes about 0.2–0.3 s, copying it under 10 ms.
+BUILD_CACHE = 64
 #: How interactions are carried out: ``"abstract"`` (the default: ALFRED's, the object teleported into
 #: the hand or onto a spot) or ``"arm"`` (a robot arm does it, judged by the physical outcome;
 #: :mod:`moca_sim.sim.arm_mode`).
@@ -157,6 +162,8 @@ class Simulator:
         # derived from the current state, dropped on every change
         self._cache: dict[str, Any] = {}
         self._frames = True
+        #: Compiled scenes by SceneSpec (its JSON), least recently used first (:meth:`_build`).
+        self._builds: OrderedDict[str, BuiltScene] = OrderedDict()
         # --- arm mode hook: the robot that carries out interactions (None in abstract mode) ---
         self._arm = None
         if self.config.interaction_mode == "arm":
@@ -206,8 +213,7 @@ class Simulator:
     def _load(self, spec: SceneSpec) -> None:
         """Build ``spec`` with the agent's body and a fresh MjData, and point the renderer at it."""
         self.spec = spec
-        extend = _add_agent_body if self._arm is None else _with_robot(self._arm.extend)  # arm mode hook
-        self.built = build_scene(spec, extend=extend, merge_static=self.config.merge_static)
+        self.built = self._build(spec)
         model = self.built.model
         self.data = mujoco.MjData(model)
         set_initial_joints(self.built, self.data)
@@ -223,6 +229,21 @@ class Simulator:
         self._agent_mocap = model.body(AGENT_BODY).mocapid[0]
         self._collision = {}
         self._cache = {}
+
+    def _build(self, spec: SceneSpec) -> BuiltScene:
+        """``spec`` compiled with the agent's body: in abstract mode a copy of the model compiled at an earlier
+        reset of the same SceneSpec (the last :data:`BUILD_CACHE` distinct ones are kept, untouched: the world
+        changes only the copy), else compiled now (always in arm mode, whose robot is built with the scene)."""
+        if self._arm is not None:  # arm mode hook
+            return build_scene(spec, extend=_with_robot(self._arm.extend), merge_static=self.config.merge_static)
+        key = spec.to_json()
+        pristine = self._builds.pop(key, None)
+        if pristine is None:
+            pristine = build_scene(spec, extend=_add_agent_body, merge_static=self.config.merge_static)
+        self._builds[key] = pristine
+        while len(self._builds) > BUILD_CACHE:
+            self._builds.popitem(last=False)
+        return replace(pristine, model=copy.copy(pristine.model), _index={})
 
     def replace_spec(self, spec: SceneSpec) -> None:
         """Rebuild the world from a changed SceneSpec (slicing), keeping the state of everything kept.
