@@ -22,7 +22,7 @@ demo: $(VENV)/.installed check-gl
 
 test: $(VENV)/.installed check-gl
 	$(VENV)/bin/ruff check .
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q --durations=20
 
 bench: $(VENV)/.installed check-gl
 	$(PY) tools/bench_scenes.py
