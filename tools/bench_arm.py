@@ -115,6 +115,19 @@ def _pose_for(sim: Simulator, object_id: str):
         return None
 
 
+def _reachable(sim: Simulator, object_ids, n: int):
+    """The first ``n`` of ``object_ids`` that have an interaction pose, with it (each pose found only when the
+    attempts before it are over, in the state they left)."""
+    done = 0
+    for oid in object_ids:
+        if done == n:
+            return
+        pose = _pose_for(sim, oid)
+        if pose is not None:
+            done += 1
+            yield oid, pose
+
+
 def _empty_hand(sim: Simulator, spec) -> None:
     """After an attempt that left something in the hand: start the room again."""
     if sim.held is not None:
@@ -127,14 +140,7 @@ def bench_scene(sim: Simulator, spec, rng: np.random.Generator, per_scene: int, 
     built = sim.built
     loose = [o for o in built.free_qpos if get_class(built.type_of(o)).pickupable and built.type_of(o) not in KNIVES]
     rng.shuffle(loose)
-    done = 0
-    for oid in loose:
-        if done == per_scene:
-            break
-        pose = _pose_for(sim, oid)
-        if pose is None:
-            continue
-        done += 1
+    for oid, pose in _reachable(sim, loose, per_scene):
         sim.teleport(pose)
         cls = built.type_of(oid)
         if rec.step(sim, "pickup", "PickupObject", oid, cls):
@@ -154,14 +160,7 @@ def bench_scene(sim: Simulator, spec, rng: np.random.Generator, per_scene: int, 
         built = sim.built
     doors = sorted({j.object_id for j in built.joints if get_class(built.type_of(j.object_id)).openable})
     rng.shuffle(doors)
-    done = 0
-    for oid in doors:
-        if done == per_scene:
-            break
-        pose = _pose_for(sim, oid)
-        if pose is None:
-            continue
-        done += 1
+    for oid, pose in _reachable(sim, doors, per_scene):
         sim.teleport(pose)
         cls = built.type_of(oid)
         if not sim.states[oid].isOpen:
@@ -171,14 +170,7 @@ def bench_scene(sim: Simulator, spec, rng: np.random.Generator, per_scene: int, 
             rec.step(sim, "open", "OpenObject", oid, cls)
     switches = [o for o in built.object_ids if get_class(built.type_of(o)).toggleable]
     rng.shuffle(switches)
-    done = 0
-    for oid in switches:
-        if done == per_scene:
-            break
-        pose = _pose_for(sim, oid)
-        if pose is None:
-            continue
-        done += 1
+    for oid, pose in _reachable(sim, switches, per_scene):
         sim.teleport(pose)
         action = "ToggleObjectOff" if sim.states[oid].isToggled else "ToggleObjectOn"
         if sim.built.type_of(oid) == "Microwave" and sim.states[oid].isOpen:
@@ -194,14 +186,7 @@ def bench_scene(sim: Simulator, spec, rng: np.random.Generator, per_scene: int, 
         sim.teleport(pose)
         if not rec.step(sim, "pickup", "PickupObject", knife, built.type_of(knife)):
             continue
-        done = 0
-        for oid in food:
-            if done == per_scene:
-                break
-            pose = _pose_for(sim, oid)
-            if pose is None:
-                continue
-            done += 1
+        for oid, pose in _reachable(sim, food, per_scene):
             sim.teleport(pose)
             rec.step(sim, "slice", "SliceObject", oid, sim.built.type_of(oid))
         _empty_hand(sim, spec)
