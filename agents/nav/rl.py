@@ -52,9 +52,10 @@ _TRAIN_KEYS = {"policy_loss": "train/policy_loss", "value_loss": "train/value_lo
 @dataclass(frozen=True)
 class RLConfig:
     """RL settings: ``timesteps`` environment steps in all (``max_steps``: stop a run sooner), ``n_envs`` workers
-    of ``n_steps`` steps per update, the algorithm's coefficients (``target_kl``, ``critic_updates`` and
-    ``batch_size`` are TRPO's; ``ent_coef`` A2C's), ``lr`` (A2C: RMSprop on everything; TRPO: the critic's
-    Adam), ``init`` (a ``nav-il`` checkpoint to start from, or None)."""
+    of ``n_steps`` steps per update, the algorithm's coefficients (``target_kl``, ``critic_updates``,
+    ``batch_size``, ``cg_steps`` (conjugate-gradient iterations) and ``sub_sampling`` (the policy step's share
+    of the rollout: every ``sub_sampling``-th sample) are TRPO's; ``ent_coef`` A2C's), ``lr`` (A2C: RMSprop on
+    everything; TRPO: the critic's Adam), ``init`` (a ``nav-il`` checkpoint to start from, or None)."""
 
     sizes: PolicySizes = field(default_factory=PolicySizes)
     env: EnvConfig = field(default_factory=EnvConfig)
@@ -71,6 +72,8 @@ class RLConfig:
     target_kl: float = 0.01
     critic_updates: int = 10
     batch_size: int = 128
+    cg_steps: int = 15
+    sub_sampling: int = 1
     init: str | None = None
     save_every: int = 20
     valid_split: str | None = "valid_seen"
@@ -96,12 +99,17 @@ CONFIGS = {
         "tiny": RLConfig(n_steps=10, lr=1e-3, **_TINY),
     },
     "trpo": {
-        "cpu": RLConfig(n_steps=256, lr=1e-3, gae_lambda=0.95, save_every=2),
+        # The policy step on a quarter of the rollout, 10 CG iterations and 3 critic epochs: 4-5x cheaper than
+        # sb3-contrib's defaults, whose update took ~4 minutes per 512 steps here (15 Hessian-vector products,
+        # each re-encoding every sample's 8 frames, then 10 critic epochs).
+        "cpu": RLConfig(n_steps=256, lr=1e-3, gae_lambda=0.95, save_every=2, cg_steps=10, sub_sampling=4,
+                        critic_updates=3),
         "paper": RLConfig(sizes=PolicySizes(word_dim=256, hidden=512, channels=(32, 64, 64), frame_dim=256,
                                             action_dim=32), env=EnvConfig(size=128, max_steps=100), n_envs=8,
                           n_steps=512, timesteps=2_000_000, lr=1e-3, gae_lambda=0.95, save_every=20,
                           valid_episodes=100),
-        "tiny": RLConfig(n_steps=50, lr=1e-3, gae_lambda=0.95, batch_size=50, critic_updates=2, **_TINY),
+        "tiny": RLConfig(n_steps=50, lr=1e-3, gae_lambda=0.95, batch_size=50, critic_updates=2, cg_steps=5,
+                         sub_sampling=2, **_TINY),
     },
 }
 #: Fields a resumed run may change.
@@ -126,8 +134,11 @@ def _algorithm(algo: str, config: RLConfig, venv, policy_config: NavPolicyConfig
         return A2C("MultiInputPolicy", venv, ent_coef=config.ent_coef, vf_coef=config.vf_coef, **common)
     from sb3_contrib import TRPO
 
+    from agents.nav.sb3 import SliceableDictRolloutBuffer
+
     return TRPO("MultiInputPolicy", venv, target_kl=config.target_kl, n_critic_updates=config.critic_updates,
-                batch_size=config.batch_size, **common)
+                batch_size=config.batch_size, cg_max_steps=config.cg_steps, sub_sampling_factor=config.sub_sampling,
+                rollout_buffer_class=SliceableDictRolloutBuffer, **common)
 
 
 def _algorithm_class(algo: str):

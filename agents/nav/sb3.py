@@ -19,6 +19,7 @@ import gymnasium
 import numpy as np
 import torch
 from gymnasium import spaces
+from stable_baselines3.common.buffers import DictRolloutBuffer
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 
 from agents.nav.env import EnvConfig
@@ -104,3 +105,25 @@ def policy_state(sb3_policy) -> dict:
     out |= {f"action_head.{k}": v.detach().clone() for k, v in sb3_policy.action_net.state_dict().items()}
     out |= {f"value_head.{k}": v.detach().clone() for k, v in sb3_policy.value_net.state_dict().items()}
     return out
+
+
+class SliceableObservations(dict):
+    """A batch of dict observations that a slice indexes row-wise (``obs[::4]``: every 4th sample of each key);
+    a key indexes it as a dict."""
+
+    def __getitem__(self, key):
+        if isinstance(key, slice):
+            return SliceableObservations({k: v[key] for k, v in self.items()})
+        return super().__getitem__(key)
+
+
+class SliceableDictRolloutBuffer(DictRolloutBuffer):
+    """SB3's DictRolloutBuffer whose samples' observations are :class:`SliceableObservations`.
+
+    sb3-contrib's TRPO takes its policy step on ``rollout_data.observations[::sub_sampling_factor]``, which a
+    plain dict cannot answer (``TypeError: unhashable type: 'slice'``); with this buffer ``sub_sampling_factor``
+    works on dict observations, the samples otherwise unchanged."""
+
+    def _get_samples(self, batch_inds, env=None):
+        samples = super()._get_samples(batch_inds, env)
+        return samples._replace(observations=SliceableObservations(samples.observations))

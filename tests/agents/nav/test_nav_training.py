@@ -108,6 +108,16 @@ def test_rl_trains_logs_checkpoints_and_resumes(algo, tmp_path):
     assert summary["episodes"] == 1
 
 
+def test_trpo_sub_samples_dict_observations():
+    from agents.nav.sb3 import SliceableObservations
+
+    obs = SliceableObservations({"rgb": torch.arange(10).reshape(5, 2), "valid": torch.arange(5)})
+    half = obs[::2]
+    assert isinstance(half, SliceableObservations) and set(half) == {"rgb", "valid"}
+    assert half["valid"].tolist() == [0, 2, 4] and half["rgb"][:, 0].tolist() == [0, 4, 8]
+    assert CONFIGS["trpo"]["tiny"].sub_sampling == 2  # so the test above trains TRPO through this path
+
+
 def test_imitation_weights_start_rl(il_run, tmp_path):
     il_out, _ = il_run
     config = replace(CONFIGS["a2c"]["tiny"], init=str(il_out / runs.CHECKPOINT), max_steps=0, valid_split=None)
