@@ -20,9 +20,12 @@ check-gl: $(VENV)/.installed
 demo: $(VENV)/.installed check-gl
 	$(VENV)/bin/moca-sim demo --out $(OUT)
 
+# Two pytest workers (one per core of the 2-core machines this runs on), each test module whole on one worker
+# (its module fixtures built once), every worker's torch on one thread; the 20 slowest tests are printed, so
+# every CI run shows where its time goes.
 test: $(VENV)/.installed check-gl
 	$(VENV)/bin/ruff check .
-	$(PY) -m pytest -q --durations=20
+	OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 $(PY) -m pytest -q -n 2 --dist loadscope --durations=20
 
 bench: $(VENV)/.installed check-gl
 	$(PY) tools/bench_scenes.py
