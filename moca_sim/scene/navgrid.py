@@ -16,7 +16,7 @@ the doors as the spec says they start (or as ``doors=`` says they are).
 
 from __future__ import annotations
 
-from collections import deque
+from collections import OrderedDict, deque
 from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cached_property
@@ -51,6 +51,12 @@ class NavGrid:
     @cached_property
     def _set(self) -> frozenset:
         return frozenset(self.cells)
+
+    @cached_property
+    def hops_memo(self) -> OrderedDict:
+        """:func:`moca_sim.tasks.navigation.geodesic_hops`'s answers on this grid, by goal cells (the grid is
+        immutable, so they hold for its life)."""
+        return OrderedDict()
 
     def neighbours(self, cell: tuple[int, int]) -> list[tuple[int, int]]:
         """The grid cells one step away that are standable."""

@@ -28,6 +28,7 @@ from collections import deque
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import asdict, dataclass
 from numbers import Integral
+from types import MappingProxyType
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -121,10 +122,21 @@ def cell_point(cell: Cell, step: float) -> tuple[float, float]:
     return (cell[0] * step, cell[1] * step)
 
 
-def geodesic_hops(grid: NavGrid, goal_cells: Iterable[Cell]) -> dict[Cell, int]:
+#: How many goals' answers :func:`geodesic_hops` keeps per grid (a teacher asks for its episode's at every step).
+HOPS_MEMO = 8
+
+
+def geodesic_hops(grid: NavGrid, goal_cells: Iterable[Cell]) -> Mapping[Cell, int]:
     """Grid moves from every cell that can reach the goal to the nearest goal cell (multi-source
-    breadth-first search over 4-neighbour moves). Goal cells off the grid raise :class:`InvalidValueError`."""
-    goals = sorted({tuple(c) for c in goal_cells})
+    breadth-first search over 4-neighbour moves). Goal cells off the grid raise :class:`InvalidValueError`.
+
+    The answer is read-only and remembered on the grid (``grid.hops_memo``, its last :data:`HOPS_MEMO` goals):
+    the teachers and the oracle ask for the same goal at every step of an episode."""
+    goals = tuple(sorted({tuple(c) for c in goal_cells}))
+    memo = grid.hops_memo
+    if goals in memo:
+        memo.move_to_end(goals)
+        return MappingProxyType(memo[goals])
     if not goals:
         raise InvalidValueError("goal_cells is empty")
     for g in goals:
@@ -138,7 +150,10 @@ def geodesic_hops(grid: NavGrid, goal_cells: Iterable[Cell]) -> dict[Cell, int]:
             if n not in hops:
                 hops[n] = hops[cell] + 1
                 queue.append(n)
-    return hops
+    memo[goals] = hops
+    if len(memo) > HOPS_MEMO:
+        memo.popitem(last=False)
+    return MappingProxyType(hops)
 
 
 _HEADING = {(0, 1): 0, (1, 0): 90, (0, -1): 180, (-1, 0): 270}

@@ -145,3 +145,25 @@ def test_room_at_reads_a_houses_rooms():
                                                       SimpleNamespace(room_type="Bedroom", footprint=square(4.2))))
     assert room_at(house, (1.0, 2.0)) == "Kitchen" and room_at(house, (5.0, 2.0)) == "Bedroom"
     assert room_at(house, (4.15, 2.0)) == "Bedroom"  # in the door way's passage: the nearer room
+
+
+def test_geodesic_hops_are_remembered_per_grid_read_only_and_bounded(scene):
+    import copy
+    import pickle
+
+    from moca_sim.tasks.navigation import HOPS_MEMO
+
+    spec, grid = scene
+    grid = copy.deepcopy(grid)  # a memo of its own
+    goals = [grid.cells[k] for k in range(HOPS_MEMO + 2)]
+    first = geodesic_hops(grid, [goals[0]])
+    assert geodesic_hops(grid, [goals[0]]) == first and first[goals[0]] == 0
+    with pytest.raises(TypeError):
+        first[goals[0]] = 5  # shared with later callers, so nobody may change it
+    for g in goals[1:]:
+        geodesic_hops(grid, [g])
+    assert len(grid.hops_memo) == HOPS_MEMO and (goals[0],) not in grid.hops_memo
+    fresh = copy.deepcopy(grid)
+    fresh.__dict__.pop("hops_memo")
+    assert geodesic_hops(grid, [goals[-1]]) == geodesic_hops(fresh, [goals[-1]])  # the memo's answer, recomputed
+    assert pickle.loads(pickle.dumps(grid)) == grid  # a grid with a memo still crosses processes
