@@ -11,13 +11,16 @@ are kept, the target's first, then the detections best score first.
 
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass
 
 import numpy as np
 import torch
 
 from agents.maskgen.model import MaskGenerator
+from agents.maskgen.train import KIND as MASKGEN_KIND
 from agents.maskgen.train import maskgen_from_checkpoint, read_checkpoint
+from agents.reference import REFERENCE
 from moca_sim.dialog.questions import DIRECTIONS, Question
 from moca_sim.errors import InvalidValueError
 from moca_sim.language.vocab import Vocab, tokenize
@@ -64,14 +67,31 @@ def build_detector(config: DetectorConfig) -> MaskGenerator:
         return MaskGenerator(width=config.width, input_size=config.input_size).eval()
 
 
-def detector_state(model: MaskGenerator) -> dict:
-    """A detector as a checkpoint embeds it (so that a policy checkpoint is evaluated without its detector's file)."""
+def _reference_sha256() -> str:
+    from agents.reference import reference_path
+
+    return hashlib.sha256(reference_path((MASKGEN_KIND,)).read_bytes()).hexdigest()
+
+
+def detector_state(model: MaskGenerator, config: DetectorConfig) -> dict:
+    """A detector as a policy checkpoint holds it: the committed reference mask generator by its file's sha256
+    (it is in every clone; its 12 MB of weights would otherwise be saved again at every checkpoint), any other
+    embedded (so that the policy checkpoint is evaluated without the detector's file)."""
+    if config.checkpoint == REFERENCE:
+        return {"reference_sha256": _reference_sha256()}
     return {"n_classes": model.n_classes, "width": model.width, "input_size": model.input_size,
             "model": model.state_dict()}
 
 
 def detector_from_state(state: dict) -> MaskGenerator:
-    """The detector a checkpoint embeds (:func:`detector_state`), in eval mode."""
+    """The detector a checkpoint holds (:func:`detector_state`), in eval mode; a reference that is no longer the
+    committed one is an error."""
+    if "reference_sha256" in state:
+        if state["reference_sha256"] != _reference_sha256():
+            raise InvalidValueError(f"this checkpoint was trained with the reference mask generator of sha256 "
+                                    f"{state['reference_sha256'][:12]}…, and agents/reference/{MASKGEN_KIND}.pt is "
+                                    f"now {_reference_sha256()[:12]}…; train it again with --detector reference")
+        return build_detector(DetectorConfig())
     model = MaskGenerator(state["n_classes"], state["width"], state["input_size"])
     model.load_state_dict(state["model"])
     return model.eval()

@@ -53,8 +53,8 @@ SCOA = Command(
                 "scores questions made from the mask generator's detections and distils the oracle's answer scores, "
                 "the answer updates the attention-LSTM policy's state; imitation of the shortest-path teacher, then "
                 "imitation + A2C with the progress reward and a cost per question, into --out: log.csv and "
-                "tensorboard/, checkpoint.pt (written atomically, the detector embedded) and metrics.json; a run "
-                "started again continues from the checkpoint.",
+                "tensorboard/, checkpoint.pt (written atomically; its detector embedded, or the reference one named "
+                "by sha256) and metrics.json; a run started again continues from the checkpoint.",
     add_arguments=_arguments,
     run=_run,
 )

@@ -13,8 +13,9 @@ averaged over the steps. ``L_RL`` is :func:`a2c_loss`.
 A run folder as :mod:`agents.nav.il`'s: ``log.csv`` and ``tensorboard/`` (one row per update: ``update``,
 ``episodes``, the losses, the mean joint return, the asking rate, and every ``valid_every`` updates the greedy
 policy's oracle-free ``valid_goal_progress``, ``valid_success``, ``valid_questions`` on ``valid_episodes``
-episodes of ``valid_split``), ``checkpoint.pt`` (kind ``scoa``, with the detector embedded; every
-``save_every`` updates and at the end, atomically) and ``metrics.json``. A run started again continues from
+episodes of ``valid_split``), ``checkpoint.pt`` (kind ``scoa``, with its detector: the committed reference
+named by its sha256, any other embedded; every ``save_every`` updates and at the end, atomically) and
+``metrics.json``. A run started again continues from
 its checkpoint exactly.
 """
 
@@ -146,7 +147,7 @@ def train_scoa(out_dir: str | Path, config: ScoaConfig | str = "cpu", resume: bo
     def save() -> None:
         runs.save_atomic({"kind": KIND, "model": policy.state_dict(), "optimizer": optimizer.state_dict(),
                           "config": asdict(config), "policy": policy_config.to_dict(), "state": state,
-                          "valid": last_valid, "detector": detector_state(detector)}, ckpt_path)
+                          "valid": last_valid, "detector": detector_state(detector, config.detector)}, ckpt_path)
 
     policy.train()
     try:

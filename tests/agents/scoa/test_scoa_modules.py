@@ -223,3 +223,20 @@ def test_bad_training_settings_are_named():
         ScoaConfig(question_penalty=1.0)
     with pytest.raises(UnknownNameError, match="unknown training gate 'maybe'"):
         ScoaConfig(train_gate="maybe")
+
+
+def test_a_checkpoint_names_the_reference_detector_by_sha256_and_embeds_any_other():
+    from agents.scoa.candidates import DetectorConfig, build_detector, detector_from_state, detector_state
+
+    reference = build_detector(DetectorConfig())
+    state = detector_state(reference, DetectorConfig())
+    assert set(state) == {"reference_sha256"} and len(state["reference_sha256"]) == 64  # no weights saved
+    again = detector_from_state(state)
+    for (name, a), b in zip(reference.state_dict().items(), again.state_dict().values()):
+        assert torch.equal(a, b), name
+    with pytest.raises(InvalidValueError, match="reference mask generator of sha256 000000000000"):
+        detector_from_state({"reference_sha256": "0" * 64})
+    untrained = DetectorConfig(checkpoint=None)
+    embedded = detector_state(build_detector(untrained), untrained)
+    rebuilt = detector_from_state(embedded).state_dict()
+    assert all(torch.equal(v, rebuilt[k]) for k, v in embedded["model"].items())
