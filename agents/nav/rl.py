@@ -99,9 +99,9 @@ CONFIGS = {
         "tiny": RLConfig(n_steps=10, lr=1e-3, **_TINY),
     },
     "trpo": {
-        # The policy step on a quarter of the rollout, 10 CG iterations and 3 critic epochs: 4-5x cheaper than
-        # sb3-contrib's defaults, whose update took ~4 minutes per 512 steps here (15 Hessian-vector products,
-        # each re-encoding every sample's 8 frames, then 10 critic epochs).
+        # The policy step on a quarter of the rollout, 10 CG iterations and 3 critic epochs: with sb3-contrib's
+        # defaults (15 Hessian-vector products, each re-encoding every sample's 8 frames, then 10 critic epochs)
+        # 512 steps took 611 s beside two other trainings, with these 115-120 s.
         "cpu": RLConfig(n_steps=256, lr=1e-3, gae_lambda=0.95, save_every=2, cg_steps=10, sub_sampling=4,
                         critic_updates=3),
         "paper": RLConfig(sizes=PolicySizes(word_dim=256, hidden=512, channels=(32, 64, 64), frame_dim=256,

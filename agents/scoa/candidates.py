@@ -20,7 +20,7 @@ import torch
 from agents.maskgen.model import MaskGenerator
 from agents.maskgen.train import KIND as MASKGEN_KIND
 from agents.maskgen.train import maskgen_from_checkpoint, read_checkpoint
-from agents.reference import REFERENCE
+from agents.reference import REFERENCE, reference_path
 from moca_sim.dialog.questions import DIRECTIONS, Question
 from moca_sim.errors import InvalidValueError
 from moca_sim.language.vocab import Vocab, tokenize
@@ -68,8 +68,6 @@ def build_detector(config: DetectorConfig) -> MaskGenerator:
 
 
 def _reference_sha256() -> str:
-    from agents.reference import reference_path
-
     return hashlib.sha256(reference_path((MASKGEN_KIND,)).read_bytes()).hexdigest()
 
 
@@ -87,11 +85,12 @@ def detector_from_state(state: dict) -> MaskGenerator:
     """The detector a checkpoint holds (:func:`detector_state`), in eval mode; a reference that is no longer the
     committed one is an error."""
     if "reference_sha256" in state:
-        if state["reference_sha256"] != _reference_sha256():
+        committed = _reference_sha256()
+        if state["reference_sha256"] != committed:
             raise InvalidValueError(f"this checkpoint was trained with the reference mask generator of sha256 "
                                     f"{state['reference_sha256'][:12]}…, and agents/reference/{MASKGEN_KIND}.pt is "
-                                    f"now {_reference_sha256()[:12]}…; train it again with --detector reference")
-        return build_detector(DetectorConfig())
+                                    f"now {committed[:12]}…; train it again with --detector reference")
+        return build_detector(DetectorConfig(checkpoint=REFERENCE))
     model = MaskGenerator(state["n_classes"], state["width"], state["input_size"])
     model.load_state_dict(state["model"])
     return model.eval()

@@ -15,8 +15,7 @@ A run folder as :mod:`agents.nav.il`'s: ``log.csv`` and ``tensorboard/`` (one ro
 policy's oracle-free ``valid_goal_progress``, ``valid_success``, ``valid_questions`` on ``valid_episodes``
 episodes of ``valid_split``), ``checkpoint.pt`` (kind ``scoa``, with its detector: the committed reference
 named by its sha256, any other embedded; every ``save_every`` updates and at the end, atomically) and
-``metrics.json``. A run started again continues from
-its checkpoint exactly.
+``metrics.json``. A run started again continues from its checkpoint exactly.
 """
 
 from __future__ import annotations
