@@ -6,7 +6,9 @@ of docs/results.md.
 Every row is one ``moca-sim train`` command (listed in the table); the speaker is trained first (its BLEU-4 and
 CIDEr-D on both splits are in the legend). Rows are evaluated greedily on the first ``--episodes`` episodes of
 seed ``--seed`` of each split by ``tools/results_nav.py``'s resumable evaluation (``eval/<row>/<split>.jsonl``).
-All rows use R2R-like route instructions (``instruction_style="route"``), which the speaker writes.
+All rows use R2R-like route instructions (``instruction_style="route"``), which the speaker writes, and student
+forcing (the policy walks its own sampled actions, labelled by the teacher): on these houses teacher-forced Seq2Seq
+does not beat the random floor on valid_unseen goal progress (``tools/results_nav.py``'s table), student-forced does.
 
 Everything resumes, on this machine and the next: two trainings run at a time (``--jobs``; the augmented rows wait
 for the speaker), a trainer continues from its checkpoint and is skipped once its ``metrics.json`` exists, and
@@ -40,7 +42,8 @@ RL_WEIGHT = "5"
 _VARIANTS = (("baseline", ()), ("+ speaker augmentation", ("--augment", "{runs}/speaker/checkpoint.pt")),
              ("+ counterfactual interpolation", ("--counterfactual", "interp")),
              ("+ re-rendered counterfactuals", ("--counterfactual", "rerender")))
-ROWS = tuple(Row(f"{regime} {label}", f"{tag}_{k}", ("nav-il", "--instruction-style", "route", *args,
+ROWS = tuple(Row(f"{regime} {label}", f"{tag}_{k}", ("nav-il", "--instruction-style", "route", "--forcing", "student",
+                                                      *args,
                                                       *(("--rl-weight", RL_WEIGHT) if rl else ())))
              for regime, tag, rl in (("IL", "il", False), ("IL+RL", "ilrl", True))
              for k, (label, args) in enumerate(_VARIANTS))

@@ -17,7 +17,7 @@ def test_the_dry_run_lists_the_speaker_then_every_row(capsys, tmp_path):
     assert sum("--counterfactual rerender" in x for x in lines) == 2
     assert sum(f"--augment {tmp_path}/runs/speaker/checkpoint.pt" in x for x in lines) == 2
     assert sum("--rl-weight 5" in x for x in lines) == 4
-    assert all("--instruction-style route" in x for x in lines[1:])
+    assert all("--instruction-style route --forcing student" in x for x in lines[1:])
 
 
 def test_the_section_is_written_once_and_replaced(tmp_path):
