@@ -41,9 +41,9 @@ class OracleLink:
     def __init__(self, env: gymnasium.Env, available: bool = True):
         self.env, self.available = env.unwrapped, available
 
-    def answer(self, cands: list[Candidate], index: int) -> str:
-        """The oracle's answer text to candidate ``index`` of ``cands``; an index outside them, or an oracle-free
-        run, is an error saying so."""
+    def answer(self, cands: list[Candidate], index: int) -> tuple[str, bool]:
+        """The oracle's answer to candidate ``index`` of ``cands``: its text ("Yes.", "No, go left.") and whether
+        it confirms the question (yes); an index outside them, or an oracle-free run, is an error saying so."""
         if isinstance(index, bool) or not isinstance(index, (int, np.integer)) or not 0 <= index < len(cands):
             raise InvalidValueError(f"question index must be an integer in 0..{len(cands) - 1} (this step's "
                                     f"{len(cands)} candidates), got {index!r}")
@@ -52,11 +52,12 @@ class OracleLink:
                                     "self-answers (answers='self')")
         oracle = self.env.oracle
         if oracle is None:
-            return NO_ANSWER
+            return NO_ANSWER, False
         try:
-            return oracle.answer(cands[int(index)].question).text
+            answer = oracle.answer(cands[int(index)].question)
         except (UnknownNameError, UnreachableGoalError):
-            return NO_ANSWER
+            return NO_ANSWER, False
+        return answer.text, bool(answer.yes)
 
 
 def goal_distances(env: gymnasium.Env) -> dict:

@@ -149,8 +149,8 @@ def run_episode(env: gymnasium.Env, policy: ScoaPolicy, detector, seed: int, ind
                 ask = mode.gate.decide(gate_logits, plain_probs, policy.config.tau, noise if mode.learn else None, rng)
                 ask_value = float(ask[0].detach())
                 if ask_value > 0.5 and mode.answers == "oracle":
-                    answer = link.answer(cands, i)
-                    s = policy.text(torch.as_tensor(encode_texts([answer], vocab, 1)[0]))
+                    answer, yes = link.answer(cands, i)
+                    s = policy.answer_embedding(torch.tensor([float(yes)]))
                 else:
                     s = policy.self_answer(alpha_q[:, i], len(cands))
                     if ask_value > 0.5:

@@ -7,8 +7,9 @@ One navigation step from the state ``(h, c)`` of the previous one (``h_0`` is th
    embedding per patch; trained here from scratch, as :mod:`agents.nav.policy`'s), the candidates' question
    features ``D_t`` (:class:`~agents.scoa.wata.TextEncoder`);
 2. WeTA's gate logits on ``h`` (eq. 1) and WaTA's question scores ``α^Q`` (eq. 4), the best question ``i``;
-3. eq. 7: ``h ← h + b_{t,0} · [d_i; s_i] W^d``, ``s_i`` the answer embedding (the oracle's answer text through the
-   same encoder, or the self-answer, :meth:`ScoaPolicy.self_answer`);
+3. eq. 7: ``h ← h + b_{t,0} · [d_i; s_i] W^d``, ``s_i`` the answer embedding: ``s(Yes.)`` or ``s(No.)`` through
+   the question encoder as the oracle confirms the question or not, or the self-answer, their mixture by the
+   question score (:meth:`ScoaPolicy.answer_embedding`, :meth:`ScoaPolicy.self_answer`);
 4. attention of ``h`` over ``X_t``, ``(h, c) ← LSTM([X̃_t; a_{t-1}], (h, c))``;
 5. eq. 8: ``p^a = σ(Z W^p h)``, ``Z`` a learned key per action (the five moves and ``Stop``: the viewpoints of
    this world are its actions), and the critic's ``V(h)``.
@@ -135,14 +136,22 @@ class ScoaPolicy(nn.Module):
         b, n, length = ids.shape
         return self.text(ids.reshape(b * n, length)).reshape(b, n, -1)
 
-    def self_answer(self, score: torch.Tensor, n_valid: int) -> torch.Tensor:
-        """The self-answer embedding (B, d_l) standing in for the oracle's: ``p·s(Yes.) + (1 − p)·s(No.)`` with the
-        question score read as odds against a uniform score, ``p = n α / (n α + 1)`` (``p`` = ½ when the score is
-        uniform over the ``n`` candidates, towards 1 the more it stands out)."""
+    def answer_embedding(self, yes: torch.Tensor) -> torch.Tensor:
+        """The answer embedding (B, d_l) ``p·s(Yes.) + (1 − p)·s(No.)`` of the probabilities of yes ``yes`` (B,):
+        1 or 0 for the oracle's confirmation, the question score's reading for a self-answer. The oracle's and
+        the self-answer share this basis, so the states SCoA learns from with the oracle are the ones it meets
+        answering itself. (The oracle's full text, "No, go left.", would also tell the way, which no self-answer
+        can: a policy trained on it turns in place once the oracle is gone.)"""
         ends = self.text(self.answer_ends)
-        odds = score * n_valid
-        p = (odds / (odds + 1)).unsqueeze(-1)
+        p = yes.to(ends.dtype).unsqueeze(-1)
         return p * ends[0] + (1 - p) * ends[1]
+
+    def self_answer(self, score: torch.Tensor, n_valid: int) -> torch.Tensor:
+        """The self-answer embedding (B, d_l) standing in for the oracle's: :meth:`answer_embedding` of the question
+        score read as odds against a uniform score, ``p = n α / (n α + 1)`` (``p`` = ½ when the score is uniform
+        over the ``n`` candidates, towards 1 the more it stands out)."""
+        odds = score * n_valid
+        return self.answer_embedding(odds / (odds + 1))
 
     # --- the step ------------------------------------------------------------------------------
     def ask_with(self, h: torch.Tensor, ask: torch.Tensor, question: torch.Tensor, answer: torch.Tensor

@@ -91,6 +91,23 @@ def test_every_gate_evaluates_oracle_free_and_the_trace_draws(trained, tmp_path)
     assert Path(video.stdout.split("wrote ")[1].strip()).stat().st_size > 0
 
 
+def test_the_oracle_answers_the_target_questions_with_their_text_and_whether_it_confirms(trained):
+    from agents.scoa.candidates import candidates
+    from agents.scoa.env import OracleLink, target_class
+
+    _, _, ckpt = load_scoa(trained[0] / "straight" / "checkpoint.pt")
+    env = trained_env(ckpt).make()
+    try:
+        env.reset(seed=0, options={"episode_index": 0})
+        cands = candidates(target_class(env), [], 6)
+        answers = [OracleLink(env).answer(cands, i) for i in range(len(cands))]
+    finally:
+        env.close()
+    assert len(answers) == 4 and sum(yes for _, yes in answers) >= 1  # one of the four ways begins the path
+    assert all((text == "Yes.") == yes for text, yes in answers)
+    assert any(text.startswith("No, go ") for text, _ in answers)  # the text says the way; the state gets its no
+
+
 def test_the_summary_counts_the_questions(trained):
     out, _ = trained
     policy, detector, ckpt = load_scoa(out / "straight" / "checkpoint.pt")

@@ -124,6 +124,9 @@ def test_the_policy_step_shapes_and_the_question_update():
     s = policy.self_answer(torch.tensor([0.2]), 5)  # the uniform score over 5: p = 1/2
     ends = policy.text(policy.answer_ends)
     assert torch.allclose(s, (ends[0] + ends[1]) / 2, atol=1e-6)
+    # the oracle's yes and no are the two ends the self-answer mixes
+    assert torch.allclose(policy.answer_embedding(torch.tensor([1.0, 0.0])), ends, atol=1e-6)
+    assert torch.allclose(policy.self_answer(torch.tensor([1.0]), 4), policy.answer_embedding(torch.tensor([0.8])))
     # eq. 7: no question leaves the state; a question moves it by [d; s] W^d
     assert torch.equal(policy.ask_with(h, torch.zeros(1), d[:, 0], s), h)
     moved = policy.ask_with(h, torch.ones(1), d[:, 0], s)
