@@ -26,6 +26,9 @@ def _arguments(p: argparse.ArgumentParser) -> None:
                    help="the joint reward's cost per question, <= 0 (default -1, the paper's)")
     p.add_argument("--train-gate", choices=["learned", "never", "always", "random", "confusion"], default=None,
                    help="the gate the training rollouts ask with (default learned: WeTA)")
+    p.add_argument("--forcing", choices=["teacher", "student"], default=None,
+                   help="the imitation updates' walks: student (sample the policy's actions; every config's default) "
+                   "or teacher (walk the shortest-path teacher's)")
     p.add_argument("--no-weta-loss", action="store_true", help="train without L_WeTA (the ablation)")
     p.add_argument("--no-wata-loss", action="store_true", help="train without L_WaTA (the ablation)")
     p.add_argument("--max-updates", type=int, default=None, help="stop after this many updates in all")
@@ -38,7 +41,7 @@ def _run(args: argparse.Namespace) -> int:
     from agents.scoa.train import train_scoa, with_overrides
 
     config = with_overrides(CONFIGS[args.config], split=args.split, detector=args.detector,
-                            question_penalty=args.question_penalty, train_gate=args.train_gate,
+                            question_penalty=args.question_penalty, train_gate=args.train_gate, forcing=args.forcing,
                             max_updates=args.max_updates, weta_loss=False if args.no_weta_loss else None,
                             wata_loss=False if args.no_wata_loss else None)
     metrics = train_scoa(args.out, config, resume=not args.restart, progress=not args.quiet)

@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 import gymnasium
 
 from agents.nav.env import EnvConfig
+from agents.nav.il import FORCING
 from agents.scoa.baselines import GATES, Gate
 from agents.scoa.candidates import DetectorConfig
 from agents.scoa.policy import NO, YES, ScoaPolicyConfig
@@ -54,8 +55,12 @@ def _number(what: str, value: object, low: float, high: float) -> float:
 @dataclass(frozen=True)
 class ScoaConfig:
     """SCoA's training (eqs. 10–12): ``updates`` optimiser updates of ``batch_episodes`` episodes each, the first
-    ``il_updates`` teacher-forced imitation only (``L_IL``), the rest with actions sampled from the policy and
-    ``L_IL + rl_weight · L_RL`` (``max_updates``: stop a run sooner; a later run with more continues).
+    ``il_updates`` imitation only (``L_IL``; ``forcing`` ``student`` samples the walk's actions from the policy,
+    ``teacher`` walks the teacher's), the rest with actions sampled from the policy and ``L_IL + rl_weight · L_RL``
+    (``max_updates``: stop a run sooner; a later run with more continues). Student forcing is every preset's:
+    on these houses the teacher-forced Seq2Seq does not beat random on valid_unseen goal progress and the
+    student-forced one does (``tools/results_nav.py``), and a teacher-forced SCoA's greedy validation walk had
+    gone backwards (goal progress −0.45 m after its 300 imitation updates).
 
     The joint reward is the paper's: ``progress_reward`` (+) when an action shortens the shortest path to the goal
     (in actions) and (−) otherwise (``Stop``: + on success), plus ``question_penalty`` per question. ``epsilon`` is
@@ -68,6 +73,7 @@ class ScoaConfig:
     detector: DetectorConfig = field(default_factory=DetectorConfig)
     updates: int = 1500
     il_updates: int = 300
+    forcing: str = "student"
     max_updates: int | None = None
     batch_episodes: int = 2
     lr: float = 1e-3
@@ -89,6 +95,7 @@ class ScoaConfig:
 
     def __post_init__(self) -> None:
         check_choice("training gate", self.train_gate, GATES)
+        check_choice("forcing", self.forcing, FORCING)
         _number("epsilon", self.epsilon, 0.0, 1.0)
         _number("gamma", self.gamma, 0.0, 1.0)
         _number("progress_reward", self.progress_reward, 0.0, math.inf)

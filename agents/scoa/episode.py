@@ -187,7 +187,7 @@ def run_episode(env: gymnasium.Env, policy: ScoaPolicy, detector, seed: int, ind
                 else:
                     progress = rewards.progress if actions_to_goal(env) < before else -rewards.progress
                 step |= {"logits": logits, "value": value[0], "action": action, "teacher": teacher,
-                         "reward": progress + (rewards.question if asked else 0.0)}
+                         "progress": progress, "penalty": rewards.question if asked else 0.0}
                 steps.append(step)
             trace.append(StepTrace(action, float(gate_logits.detach().softmax(-1)[0, ASK]), asked, question,
                                    answer if asked else None, self_answered, yes_p, len(cands)))

@@ -2,13 +2,13 @@
 
 Update ``u`` runs ``batch_episodes`` episodes (episode ``u × batch_episodes + b`` of ``seed``, from the
 environment's own sampler on the ``env`` split's scenes) with the oracle present and the graph kept
-(:func:`agents.scoa.episode.run_episode`). The first ``il_updates`` walk the shortest-path teacher and minimise
-``L_IL`` (eq. 10) alone; later ones sample actions from the policy (the Gumbel noise and the samples drawn from
-``agents.runs.seeded_generator(seed, 0, u)``) and minimise ``L_IL + rl_weight · L_RL`` (eq. 12) on the same
-steps. ``L_IL = L_WeTA + L_WaTA + L_Nav`` per step: the gate's cross-entropy against the entropy pseudo-label
-(eq. 3), the KL of the question scores from the answer scores (eq. 6) plus the answer scores' oracle target
-(:func:`agents.scoa.wata.confirm_loss`), and the action cross-entropy against the teacher (eq. 9), each
-averaged over the steps. ``L_RL`` is :func:`a2c_loss`.
+(:func:`agents.scoa.episode.run_episode`). The first ``il_updates`` minimise ``L_IL`` (eq. 10) alone, on walks
+whose actions are sampled from the policy (``forcing="student"``; ``teacher``: the shortest-path teacher's);
+later ones sample them and minimise ``L_IL + rl_weight · L_RL`` (eq. 12) on the same steps (the Gumbel noise
+and the samples are drawn from ``agents.runs.seeded_generator(seed, 0, u)``). ``L_IL = L_WeTA + L_WaTA + L_Nav``
+per step: the gate's cross-entropy against the entropy pseudo-label (eq. 3), the KL of the question scores from
+the answer scores (eq. 6) plus the answer scores' oracle target (:func:`agents.scoa.wata.confirm_loss`), and the
+action cross-entropy against the teacher (eq. 9), each averaged over the steps. ``L_RL`` is :func:`a2c_loss`.
 
 A run folder as :mod:`agents.nav.il`'s: ``log.csv`` and ``tensorboard/`` (one row per update: ``update``,
 ``episodes``, the losses, the mean joint return, the asking rate, and every ``valid_every`` updates the greedy
@@ -55,10 +55,19 @@ def returns(rewards: list[float], gamma: float, bootstrap: float) -> torch.Tenso
     return torch.tensor(out[::-1], dtype=torch.float32)
 
 
-def a2c_loss(log_probs: torch.Tensor, values: torch.Tensor, targets: torch.Tensor, critic_weight: float
+def a2c_loss(log_probs: torch.Tensor, values: torch.Tensor, targets: torch.Tensor, critic_weight: float,
+             gate_log_probs: torch.Tensor | None = None, penalties: torch.Tensor | None = None
              ) -> tuple[torch.Tensor, torch.Tensor]:
-    """Eq. 11: the actor ``−mean_t log π(a_t)(R_t − V(h_t))`` (the advantage carries no gradient) and
-    ``critic_weight × mean_t (R_t − V(h_t))²``.
+    """Eq. 11 with the rewards assigned as the paper assigns them (section 3.4: the progress reward to the
+    navigation and question policies, the asking penalty to the whether-to-ask policy π_φ): the actor
+    ``−mean_t [log π(a_t) A_t + log π_φ(b_t) (A_t + r^a_t)]`` with ``A_t = R^p_t − V(h_t)`` the progress advantage
+    (no gradient) and ``r^a_t`` the step's own asking penalty, and the critic ``critic_weight × mean_t A_t²``.
+
+    Each gate decision pays for its own question and shares in the progress that followed; the moves are not
+    charged for the questions. (Charging every step's return with every later question, the joint reward's
+    plain return, made stopping at once the best a weak policy could do while the gate asked at every step:
+    the first cpu run's policy stopped on its first step after 100 RL updates.) ``gate_log_probs`` None: no
+    gate term (a fixed gate, or none to learn).
 
     Written here rather than run through stable-baselines3's A2C (as :mod:`agents.nav.rl` does): SB3 optimises
     its own rollout buffer's actor-critic loss alone, while SCoA's update is one loss over the same steps that
@@ -67,7 +76,11 @@ def a2c_loss(log_probs: torch.Tensor, values: torch.Tensor, targets: torch.Tenso
     each step, and acts on a joint (ask, move) decision: none of it fits SB3's feed-forward policy and fixed
     loss."""
     advantage = (targets - values).detach()
-    return -(log_probs * advantage).mean(), critic_weight * ((targets - values) ** 2).mean()
+    actor = -(log_probs * advantage).mean()
+    if gate_log_probs is not None:
+        gate_advantage = advantage if penalties is None else advantage + penalties
+        actor = actor - (gate_log_probs * gate_advantage).mean()
+    return actor, critic_weight * ((targets - values) ** 2).mean()
 
 
 def episode_losses(result: EpisodeResult, config: ScoaConfig, rl: bool, learned_gate: bool) -> dict:
@@ -87,18 +100,20 @@ def episode_losses(result: EpisodeResult, config: ScoaConfig, rl: bool, learned_
         c = confirm_loss(aa, torch.cat([s["confirmed"] for s in asked]), valid)
         confirm = zero if c is None else c
     out["wata_loss"], out["confirm_loss"] = kl, confirm
-    rewards = [s["reward"] for s in steps]
-    out["return"] = float(sum(rewards))
+    progress = [s["progress"] for s in steps]
+    penalties = torch.tensor([s["penalty"] for s in steps])
+    out["return"] = float(sum(progress) + penalties.sum())
     if rl:
         log_probs = logits.log_softmax(-1)[torch.arange(len(steps)), torch.tensor([s["action"] for s in steps])]
-        if learned_gate:  # the joint (ask, move) decision: the gate's choice where it had one to make
+        gate_log_probs = None
+        if learned_gate:  # the gate's choice where it had one to make
             chosen = [ASK if "ask" in s and float(s["ask"][0].detach()) > 0.5 else NO_ASK for s in steps]
-            log_probs = log_probs + torch.stack([s["gate_logits"].log_softmax(-1)[0, k] if "ask" in s else zero
-                                                 for s, k in zip(steps, chosen)])
+            gate_log_probs = torch.stack([s["gate_logits"].log_softmax(-1)[0, k] if "ask" in s else zero
+                                          for s, k in zip(steps, chosen)])
         bootstrap = 0.0 if result.last_value is None else float(result.last_value)
-        targets = returns(rewards, config.gamma, bootstrap)
+        targets = returns(progress, config.gamma, bootstrap)
         out["actor_loss"], out["critic_loss"] = a2c_loss(log_probs, torch.stack([s["value"] for s in steps]), targets,
-                                                         config.critic_weight)
+                                                         config.critic_weight, gate_log_probs, penalties)
     else:
         out["actor_loss"] = out["critic_loss"] = zero
     return out
@@ -158,7 +173,7 @@ def train_scoa(out_dir: str | Path, config: ScoaConfig | str = "cpu", resume: bo
                 u = state["step"]
                 rl = u >= config.il_updates and config.rl_weight > 0
                 mode = EpisodeMode(gate=config.gate, answers="oracle", oracle=True,
-                                   actions="sample" if rl else "teacher", learn=True)
+                                   actions="sample" if rl or config.forcing == "student" else "teacher", learn=True)
                 noise = runs.seeded_generator(config.seed, _NOISE, u)
                 totals: dict[str, float] = {}
                 loss = torch.zeros(())

@@ -195,6 +195,20 @@ def test_returns_and_the_a2c_loss():
     assert values.grad is None  # the advantage is detached
 
 
+def test_each_gate_decision_pays_its_own_question_and_the_moves_pay_none():
+    log_probs = torch.tensor([-1.0, -0.5])
+    gate = torch.tensor([-0.2, -0.4], requires_grad=True)
+    values, targets = torch.tensor([0.5, 1.0]), torch.tensor([1.5, 0.0])  # progress advantages +1, -1
+    penalties = torch.tensor([-1.0, 0.0])  # asked at the first step only
+    actor, critic = a2c_loss(log_probs, values, targets, 0.5, gate, penalties)
+    moves = -((-1.0 * 1.0) + (-0.5 * -1.0)) / 2
+    assert actor.item() == pytest.approx(moves - ((-0.2 * (1.0 - 1.0)) + (-0.4 * -1.0)) / 2)
+    actor.backward()
+    assert gate.grad.tolist() == pytest.approx([0.0, 0.5])  # the question cancelled the first step's advantage
+    # the critic learns the progress return alone, whatever was asked
+    assert critic.item() == a2c_loss(log_probs, values, targets, 0.5)[1].item()
+
+
 # --- bad input -----------------------------------------------------------------------------------------
 def test_an_oracle_free_run_given_an_oracle_only_setting_is_refused():
     with pytest.raises(InvalidValueError, match=r"oracle-free run \(oracle=False\) cannot use answers='oracle'"):
@@ -222,6 +236,8 @@ def test_a_question_index_out_of_range_is_named_with_the_range():
 
 
 def test_bad_training_settings_are_named():
+    with pytest.raises(UnknownNameError, match="unknown forcing 'both'; valid choices: student, teacher"):
+        ScoaConfig(forcing="both")
     with pytest.raises(InvalidValueError, match=r"question_penalty .* must be a number in \[-inf, 0.0\], got 1.0"):
         ScoaConfig(question_penalty=1.0)
     with pytest.raises(UnknownNameError, match="unknown training gate 'maybe'"):
