@@ -20,7 +20,7 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", required=True, help="output folder (created, or resumed from if it holds a checkpoint)")
     p.add_argument("--config", default="cpu", choices=["cpu", "paper", "tiny"],
                    help="cpu: sized for a 2-core machine (default); paper: the baselines' sizes and schedule; "
-                   "tiny: one kitchen at 40x40 for a few hundred steps (a smoke test)")
+                   "tiny: two kitchen floor plans at 40x40 for a few hundred steps (a smoke test)")
     p.add_argument("--data", help="a navigation dataset folder (moca-sim generate --task-family navigation): train "
                    "on its --split episodes (each in its own scene, in an order fixed by the seed) and validate on "
                    "its valid_seen ones; without it (the default) episodes come from the environment's own sampler")

@@ -33,8 +33,9 @@ class PolicySizes:
 
 #: The tiny policy tests use.
 TINY_POLICY = PolicySizes(word_dim=8, hidden=16, channels=(4, 8, 8), frame_dim=16, action_dim=4, window=3)
-#: The tiny environment tests use: one kitchen floor plan, 40×40 frames, episodes of at most 30 actions.
-TINY_ENV = EnvConfig(room_types=("Kitchen",), scene_seeds=(0, 1), size=40, max_steps=30)
+#: The tiny environment tests use: two kitchen floor plans (so that counterfactual interpolation has a second scene to
+#: draw from), 40×40 frames, episodes of at most 30 actions.
+TINY_ENV = EnvConfig(room_types=("Kitchen",), scene_seeds=(0, 2), size=40, max_steps=30)
 
 
 def from_dict(cls: type, data: dict):

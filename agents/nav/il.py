@@ -87,7 +87,7 @@ CPU = ILConfig()
 PAPER = ILConfig(sizes=PolicySizes(word_dim=256, hidden=512, channels=(32, 64, 64), frame_dim=256, action_dim=32),
                  env=EnvConfig(size=128, max_steps=100), forcing="student", batch_episodes=100, lr=1e-4,
                  steps=20000, valid_every=500, valid_episodes=100, save_every=100)
-#: A few steps on one kitchen at 40×40 (the tests).
+#: A few steps in two kitchen floor plans at 40×40 (the tests).
 TINY = ILConfig(sizes=TINY_POLICY, env=TINY_ENV, batch_episodes=2, lr=3e-3, steps=40, valid_every=20,
                 valid_episodes=2, save_every=10)
 CONFIGS = {"cpu": CPU, "paper": PAPER, "tiny": TINY}

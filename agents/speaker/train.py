@@ -88,11 +88,11 @@ PAPER = SpeakerTrainConfig(sizes=SpeakerSizes(word_dim=256, hidden=512, channels
                                               action_dim=32),
                            env=EnvConfig(size=128, max_steps=100, instruction_style="route"), train_episodes=4000,
                            batch=64, lr=1e-4, steps=20000, valid_every=2000, valid_episodes=200, save_every=500)
-#: A handful of episodes in one kitchen at 40×40 (the tests).
+#: A handful of episodes in one kitchen floor plan at 40×40 (the tests: it must overfit them).
 TINY = SpeakerTrainConfig(sizes=SpeakerSizes(word_dim=16, hidden=64, channels=(4, 8, 8), frame_dim=16, action_dim=8,
                                              max_words=60),
-                          env=replace(TINY_ENV, instruction_style="route"), train_episodes=3, batch=3, lr=5e-3,
-                          steps=400, valid_every=400, valid_episodes=2, save_every=100)
+                          env=replace(TINY_ENV, scene_seeds=(0, 1), instruction_style="route"), train_episodes=3,
+                          batch=3, lr=5e-3, steps=400, valid_every=400, valid_episodes=2, save_every=100)
 CONFIGS = {"cpu": CPU, "paper": PAPER, "tiny": TINY}
 #: Fields a resumed run may change.
 FREE = ("steps", "max_steps", "valid_splits", "valid_every", "valid_episodes", "save_every")

@@ -63,7 +63,7 @@ def test_the_minimal_intervention_flips_the_action_of_a_toy_policy():
 
 
 def test_interpolation_with_one_training_house_is_an_error_naming_the_count(tmp_path):
-    one = replace(TINY, counterfactual="interp")  # TINY_ENV: one kitchen floor plan
+    one = replace(TINY, env=replace(TINY.env, scene_seeds=(0, 1)), counterfactual="interp")  # one floor plan
     assert training_scenes(one.env, None) == 1
     with pytest.raises(InvalidValueError, match=r"at least 2 training scenes.*has 1"):
         train_il(tmp_path / "run", one, progress=False)
@@ -78,7 +78,7 @@ def _rows(out):
 @pytest.mark.parametrize("mode, rl", [("interp", 0.0), ("rerender", 1.0)])
 def test_nav_il_trains_with_the_counterfactual_objective_and_resumes(tmp_path, mode, rl):
     torch.set_num_threads(1)
-    env = replace(TINY.env, scene_seeds=(0, 2), max_steps=12)
+    env = replace(TINY.env, max_steps=12)
     config = replace(TINY, env=env, steps=3, batch_episodes=2, valid_split=None, save_every=1, counterfactual=mode,
                      rl_weight=rl or None)
     out = tmp_path / mode
