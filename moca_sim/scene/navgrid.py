@@ -17,9 +17,10 @@ the doors as the spec says they start (or as ``doors=`` says they are).
 from __future__ import annotations
 
 from collections import OrderedDict, deque
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from functools import cached_property
+from types import MappingProxyType
 
 import numpy as np
 
@@ -58,11 +59,28 @@ class NavGrid:
         immutable, so they hold for its life)."""
         return OrderedDict()
 
+    @cached_property
+    def pose_memo(self) -> OrderedDict:
+        """:func:`moca_sim.expert.navigation.pose_distances`'s answers on this grid, by goal cell and rotation."""
+        return OrderedDict()
+
     def neighbours(self, cell: tuple[int, int]) -> list[tuple[int, int]]:
         """The grid cells one step away that are standable."""
         i, j = cell
         s = self._set
         return [c for c in ((i + 1, j), (i - 1, j), (i, j + 1), (i, j - 1)) if c in s]
+
+
+def remembered(memo: OrderedDict, key, compute: Callable[[], dict], limit: int) -> Mapping:
+    """``memo[key]``, computed by ``compute()`` the first time, read-only; ``memo`` keeps its last ``limit`` keys
+    (a grid's memos: the grid is immutable, so an answer holds for its life)."""
+    if key in memo:
+        memo.move_to_end(key)
+    else:
+        memo[key] = compute()
+        if len(memo) > limit:
+            memo.popitem(last=False)
+    return MappingProxyType(memo[key])
 
 
 def floor_obstacles(spec: SceneSpec) -> list[Rect]:

@@ -28,7 +28,6 @@ from collections import deque
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import asdict, dataclass
 from numbers import Integral
-from types import MappingProxyType
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -37,7 +36,7 @@ from moca_sim.catalog import ROOM_TYPES, get_class
 from moca_sim.errors import InvalidValueError, check_choice
 from moca_sim.scene.geometry import footprint
 from moca_sim.scene.doors import door_states, doors
-from moca_sim.scene.navgrid import NavGrid, closed_door_cells, open_nav_grid, with_doors
+from moca_sim.scene.navgrid import NavGrid, closed_door_cells, open_nav_grid, remembered, with_doors
 from moca_sim.scene.spec import Instance, SceneSpec, inside_polygon
 from moca_sim.sim.agent import AgentPose
 from moca_sim.tasks.family import TaskFamily, TaskType, register
@@ -133,27 +132,24 @@ def geodesic_hops(grid: NavGrid, goal_cells: Iterable[Cell]) -> Mapping[Cell, in
     The answer is read-only and remembered on the grid (``grid.hops_memo``, its last :data:`HOPS_MEMO` goals):
     the teachers and the oracle ask for the same goal at every step of an episode."""
     goals = tuple(sorted({tuple(c) for c in goal_cells}))
-    memo = grid.hops_memo
-    if goals in memo:
-        memo.move_to_end(goals)
-        return MappingProxyType(memo[goals])
     if not goals:
         raise InvalidValueError("goal_cells is empty")
     for g in goals:
         if g not in grid:
             raise InvalidValueError(f"goal cell {g} is not on the navigation grid")
-    hops = dict.fromkeys(goals, 0)
-    queue = deque(goals)
-    while queue:
-        cell = queue.popleft()
-        for n in grid.neighbours(cell):
-            if n not in hops:
-                hops[n] = hops[cell] + 1
-                queue.append(n)
-    memo[goals] = hops
-    if len(memo) > HOPS_MEMO:
-        memo.popitem(last=False)
-    return MappingProxyType(hops)
+
+    def search() -> dict:
+        hops = dict.fromkeys(goals, 0)
+        queue = deque(goals)
+        while queue:
+            cell = queue.popleft()
+            for n in grid.neighbours(cell):
+                if n not in hops:
+                    hops[n] = hops[cell] + 1
+                    queue.append(n)
+        return hops
+
+    return remembered(grid.hops_memo, goals, search, HOPS_MEMO)
 
 
 _HEADING = {(0, 1): 0, (1, 0): 90, (0, -1): 180, (-1, 0): 270}
