@@ -139,13 +139,22 @@ def _run_nav(run: Path, split: str, rooms, episodes: int, seed: int, scores: lis
         env.close()
 
 
+def scoa_checkpoint(run: Path) -> Path:
+    """The checkpoint a SCoA row is evaluated from: the run's ``best.pt`` (its best oracle-free valid_seen goal
+    progress; the training can degrade it in its RL phase), else its last."""
+    from agents import runs
+    from agents.scoa.train import BEST
+
+    return run / BEST if (run / BEST).exists() else run / runs.CHECKPOINT
+
+
 def _run_scoa(row: Row, out: Path, split: str, rooms, episodes: int, seed: int, scores: list, record,
               rate: float | None) -> None:
     from agents.scoa.agent import evaluate_episode, load_scoa, trained_env, write_trace
     from agents.scoa.baselines import Gate
     from agents.scoa.episode import EpisodeMode
 
-    policy, detector, ckpt = load_scoa(out / "runs" / row.run / "checkpoint.pt")
+    policy, detector, ckpt = load_scoa(scoa_checkpoint(out / "runs" / row.run))
     gate = Gate(row.gate, rate=0.0 if rate is None else rate, seed=seed)
     mode = EpisodeMode(gate=gate, answers=row.answers, oracle=row.oracle)
     env = _houses(trained_env(ckpt), split, rooms).make()
@@ -202,8 +211,11 @@ def table(results: dict, out: Path, config: str, detector: str | None, nav_out: 
         cells = [row.label] + [_cell(results[row.label][s][key], digits) for key, _, digits in COLUMNS
                                for s in SPLITS]
         metrics_path = run_dir(row, out, nav_out) / "metrics.json"
-        minutes = json.loads(metrics_path.read_text())["train_seconds"] / 60 if metrics_path.exists() else None
-        cells.append("–" if minutes is None else f"{minutes:.1f} min")
+        metrics = json.loads(metrics_path.read_text()) if metrics_path.exists() else {}
+        cell = f"{metrics['train_seconds'] / 60:.1f} min" if metrics else "–"
+        if metrics.get("best_step") is not None:
+            cell += f", best.pt: update {metrics['best_step']} of {metrics['updates']}"
+        cells.append(cell)
         command = shlex.join(["moca-sim", *train_command(row, out, config, detector, nav_out)[1:]])
         if row.gate not in (None, "learned"):
             command += f"  (evaluated with the {row.gate} gate)"
@@ -268,7 +280,9 @@ def main(argv: list[str] | None = None) -> str:
               f"{args.config}. GP: goal progress (m), SR/OSR: (oracle) success rate, SPL; Q/ep: questions per "
               "episode; ask rate: questions per decision; closer: the share of questions after which the agent "
               "was closer to the goal by the next question (or the end) than when it asked (SCoA's Fig. 4). SCoA "
-              f"rows run oracle-free with self-answers unless marked; the random gate asks at SCoA's rate ({rates}).")
+              "rows run oracle-free with self-answers unless marked, from each run's best.pt (the update of its best "
+              "oracle-free validation goal progress on valid_seen, in the training column); the random gate asks at "
+              f"SCoA's rate ({rates}).")
     text = legend + "\n\n" + table(results, out, args.config, args.detector, nav_out)
     (out / "table.md").write_text(text + "\n")
     (out / "results.json").write_text(json.dumps(results, indent=1) + "\n")

@@ -29,6 +29,8 @@ def _arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--forcing", choices=["teacher", "student"], default=None,
                    help="the imitation updates' walks: student (sample the policy's actions; every config's default) "
                    "or teacher (walk the shortest-path teacher's)")
+    p.add_argument("--rl-lr", type=float, default=None,
+                   help="the RL phase's learning rate (default: the config's, 1e-4 for cpu and paper)")
     p.add_argument("--no-weta-loss", action="store_true", help="train without L_WeTA (the ablation)")
     p.add_argument("--no-wata-loss", action="store_true", help="train without L_WaTA (the ablation)")
     p.add_argument("--max-updates", type=int, default=None, help="stop after this many updates in all")
@@ -42,7 +44,8 @@ def _run(args: argparse.Namespace) -> int:
 
     config = with_overrides(CONFIGS[args.config], split=args.split, detector=args.detector,
                             question_penalty=args.question_penalty, train_gate=args.train_gate, forcing=args.forcing,
-                            max_updates=args.max_updates, weta_loss=False if args.no_weta_loss else None,
+                            rl_lr=args.rl_lr, max_updates=args.max_updates,
+                            weta_loss=False if args.no_weta_loss else None,
                             wata_loss=False if args.no_wata_loss else None)
     metrics = train_scoa(args.out, config, resume=not args.restart, progress=not args.quiet)
     print(json.dumps(metrics, indent=1))
@@ -57,7 +60,8 @@ SCOA = Command(
                 "the answer updates the attention-LSTM policy's state; imitation of the shortest-path teacher, then "
                 "imitation + A2C with the progress reward and a cost per question, into --out: log.csv and "
                 "tensorboard/, checkpoint.pt (written atomically; its detector embedded, or the reference one named "
-                "by sha256) and metrics.json; a run started again continues from the checkpoint.",
+                "by sha256), best.pt (the best oracle-free validation goal progress so far) and metrics.json; a run "
+                "started again continues from the checkpoint.",
     add_arguments=_arguments,
     run=_run,
 )

@@ -57,7 +57,12 @@ class ScoaConfig:
     """SCoA's training (eqs. 10–12): ``updates`` optimiser updates of ``batch_episodes`` episodes each, the first
     ``il_updates`` imitation only (``L_IL``; ``forcing`` ``student`` samples the walk's actions from the policy,
     ``teacher`` walks the teacher's), the rest with actions sampled from the policy and ``L_IL + rl_weight · L_RL``
-    (``max_updates``: stop a run sooner; a later run with more continues). Student forcing is every preset's:
+    at learning rate ``rl_lr`` (None: ``lr``; the paper's is 1e-4), with the advantages normalised per episode
+    (``normalize_advantage``) (``max_updates``: stop a run sooner; a later run with more continues). The cpu
+    preset's RL phase had degraded its imitation policy at ``lr`` 1e-3 with raw advantages: 100 RL updates in,
+    the greedy walk of the no-L_WeTA ablation was one fixed turn-turn-move loop whatever it saw, and both runs'
+    oracle-free validation goal progress fell to 0.00 from +0.30 and −0.35 (their actor and critic gradients
+    were as large as the imitation's, and every update's norm was clipped). Student forcing is every preset's:
     on these houses the teacher-forced Seq2Seq does not beat random on valid_unseen goal progress and the
     student-forced one does (``tools/results_nav.py``), and a teacher-forced SCoA's greedy validation walk had
     gone backwards (goal progress −0.45 m after its 300 imitation updates).
@@ -66,7 +71,8 @@ class ScoaConfig:
     (in actions) and (−) otherwise (``Stop``: + on success), plus ``question_penalty`` per question. ``epsilon`` is
     eq. 2's entropy threshold (normalised entropy), ``gamma`` the discount, ``critic_weight`` λ_RL. ``weta_loss`` /
     ``wata_loss`` False train without ``L_WeTA`` / ``L_WaTA`` (the ablations); ``train_gate`` is the gate the
-    rollouts ask with (SCoA's: ``learned``)."""
+    rollouts ask with (SCoA's: ``learned``). Every ``valid_every`` updates the greedy policy is validated
+    oracle-free; the checkpoint of the best goal progress so far is kept beside the last (``best.pt``)."""
 
     sizes: ScoaSizes = field(default_factory=ScoaSizes)
     env: EnvConfig = SCOA_ENV
@@ -77,6 +83,8 @@ class ScoaConfig:
     max_updates: int | None = None
     batch_episodes: int = 2
     lr: float = 1e-3
+    rl_lr: float | None = 1e-4
+    normalize_advantage: bool = True
     grad_clip: float = 5.0
     gamma: float = 0.95
     critic_weight: float = 0.5
@@ -101,6 +109,9 @@ class ScoaConfig:
         _number("progress_reward", self.progress_reward, 0.0, math.inf)
         _number("question_penalty (a cost, added to the reward)", self.question_penalty, -math.inf, 0.0)
         _number("rl_weight", self.rl_weight, 0.0, math.inf)
+        for name in ("lr", "rl_lr"):
+            if getattr(self, name) is not None:
+                _number(name, getattr(self, name), 1e-12, 10.0)
         for name in ("updates", "batch_episodes", "save_every", "valid_every", "valid_episodes"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
@@ -114,8 +125,8 @@ class ScoaConfig:
 
 
 #: Sized for a 2-core CPU: 64×64 frames of 4-room houses, 1,500 updates of 2 episodes (300 of imitation first), the mask
-#: generator of ``moca-sim train maskgen`` as detector (the committed reference checkpoint).
-CPU = ScoaConfig()
+#: generator of ``moca-sim train maskgen`` as detector (the committed reference checkpoint), validated every 50.
+CPU = ScoaConfig(valid_every=50)
 #: Nearer the paper's sizes (d_l 512, a larger CNN, N = 36 candidates), meant for a GPU.
 PAPER = ScoaConfig(sizes=ScoaSizes(word_dim=300, hidden=512, frame_dim=512, question_dim=512, channels=(32, 64, 128),
                                    patches=(3, 6), action_dim=32, candidates=36),

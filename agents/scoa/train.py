@@ -4,23 +4,26 @@ Update ``u`` runs ``batch_episodes`` episodes (episode ``u × batch_episodes + b
 environment's own sampler on the ``env`` split's scenes) with the oracle present and the graph kept
 (:func:`agents.scoa.episode.run_episode`). The first ``il_updates`` minimise ``L_IL`` (eq. 10) alone, on walks
 whose actions are sampled from the policy (``forcing="student"``; ``teacher``: the shortest-path teacher's);
-later ones sample them and minimise ``L_IL + rl_weight · L_RL`` (eq. 12) on the same steps (the Gumbel noise
-and the samples are drawn from ``agents.runs.seeded_generator(seed, 0, u)``). ``L_IL = L_WeTA + L_WaTA + L_Nav``
-per step: the gate's cross-entropy against the entropy pseudo-label (eq. 3), the KL of the question scores from
-the answer scores (eq. 6) plus the answer scores' oracle target (:func:`agents.scoa.wata.confirm_loss`), and the
-action cross-entropy against the teacher (eq. 9), each averaged over the steps. ``L_RL`` is :func:`a2c_loss`.
+later ones sample them and minimise ``L_IL + rl_weight · L_RL`` (eq. 12) on the same steps, at ``rl_lr`` (the
+Gumbel noise and the samples are drawn from ``agents.runs.seeded_generator(seed, 0, u)``).
+``L_IL = L_WeTA + L_WaTA + L_Nav`` per step: the gate's cross-entropy against the entropy pseudo-label (eq. 3),
+the KL of the question scores from the answer scores (eq. 6) plus the answer scores' oracle target
+(:func:`agents.scoa.wata.confirm_loss`), and the action cross-entropy against the teacher (eq. 9), each averaged
+over the steps. ``L_RL`` is :func:`a2c_loss`.
 
 A run folder as :mod:`agents.nav.il`'s: ``log.csv`` and ``tensorboard/`` (one row per update: ``update``,
 ``episodes``, the losses, the mean joint return, the asking rate, and every ``valid_every`` updates the greedy
 policy's oracle-free ``valid_goal_progress``, ``valid_success``, ``valid_questions`` on ``valid_episodes``
 episodes of ``valid_split``), ``checkpoint.pt`` (kind ``scoa``, with its detector: the committed reference
-named by its sha256, any other embedded; every ``save_every`` updates and at the end, atomically) and
-``metrics.json``. A run started again continues from its checkpoint exactly.
+named by its sha256, any other embedded; every ``save_every`` updates and at the end, atomically), ``best.pt``
+(the same, at the validation of the best goal progress so far: what the results evaluate) and ``metrics.json``.
+A run started again continues from its checkpoint exactly.
 """
 
 from __future__ import annotations
 
 import json
+import math
 import time
 from dataclasses import asdict, replace
 from pathlib import Path
@@ -39,6 +42,8 @@ from agents.scoa.weta import ASK, NO_ASK, weta_loss
 from moca_sim.errors import InvalidValueError
 
 KIND = "scoa"
+#: The checkpoint of the best validation goal progress so far, beside ``checkpoint.pt`` (the last).
+BEST = "best.pt"
 LOG_COLUMNS = ("step", "episodes", "loss", "nav_loss", "weta_loss", "wata_loss", "confirm_loss", "actor_loss",
                "critic_loss", "return", "asking_rate", "seconds", "valid_goal_progress", "valid_success",
                "valid_questions")
@@ -56,12 +61,14 @@ def returns(rewards: list[float], gamma: float, bootstrap: float) -> torch.Tenso
 
 
 def a2c_loss(log_probs: torch.Tensor, values: torch.Tensor, targets: torch.Tensor, critic_weight: float,
-             gate_log_probs: torch.Tensor | None = None, penalties: torch.Tensor | None = None
-             ) -> tuple[torch.Tensor, torch.Tensor]:
+             gate_log_probs: torch.Tensor | None = None, penalties: torch.Tensor | None = None,
+             normalize: bool = False) -> tuple[torch.Tensor, torch.Tensor]:
     """Eq. 11 with the rewards assigned as the paper assigns them (section 3.4: the progress reward to the
     navigation and question policies, the asking penalty to the whether-to-ask policy π_φ): the actor
     ``−mean_t [log π(a_t) A_t + log π_φ(b_t) (A_t + r^a_t)]`` with ``A_t = R^p_t − V(h_t)`` the progress advantage
     (no gradient) and ``r^a_t`` the step's own asking penalty, and the critic ``critic_weight × mean_t A_t²``.
+    ``normalize``: both advantages less ``mean_t A_t`` and over ``std_t A_t`` (the penalty keeps its weight
+    against the progress it competes with; one step, or equal advantages: over 1).
 
     Each gate decision pays for its own question and shares in the progress that followed; the moves are not
     charged for the questions. (Charging every step's return with every later question, the joint reward's
@@ -76,9 +83,13 @@ def a2c_loss(log_probs: torch.Tensor, values: torch.Tensor, targets: torch.Tenso
     each step, and acts on a joint (ask, move) decision: none of it fits SB3's feed-forward policy and fixed
     loss."""
     advantage = (targets - values).detach()
+    gate_advantage = advantage if penalties is None else advantage + penalties
+    if normalize:
+        centre, scale = advantage.mean(), advantage.std() if len(advantage) > 1 else torch.ones(())
+        scale = scale if float(scale) > 1e-8 else torch.ones(())
+        advantage, gate_advantage = (advantage - centre) / scale, (gate_advantage - centre) / scale
     actor = -(log_probs * advantage).mean()
     if gate_log_probs is not None:
-        gate_advantage = advantage if penalties is None else advantage + penalties
         actor = actor - (gate_log_probs * gate_advantage).mean()
     return actor, critic_weight * ((targets - values) ** 2).mean()
 
@@ -113,7 +124,8 @@ def episode_losses(result: EpisodeResult, config: ScoaConfig, rl: bool, learned_
         bootstrap = 0.0 if result.last_value is None else float(result.last_value)
         targets = returns(progress, config.gamma, bootstrap)
         out["actor_loss"], out["critic_loss"] = a2c_loss(log_probs, torch.stack([s["value"] for s in steps]), targets,
-                                                         config.critic_weight, gate_log_probs, penalties)
+                                                         config.critic_weight, gate_log_probs, penalties,
+                                                         config.normalize_advantage)
     else:
         out["actor_loss"] = out["critic_loss"] = zero
     return out
@@ -158,10 +170,10 @@ def train_scoa(out_dir: str | Path, config: ScoaConfig | str = "cpu", resume: bo
     last_valid: dict = dict(previous.get("valid", {})) if previous else {}
     rewards = Rewards(config.progress_reward, config.question_penalty)
 
-    def save() -> None:
+    def save(path: Path = ckpt_path) -> None:
         runs.save_atomic({"kind": KIND, "model": policy.state_dict(), "optimizer": optimizer.state_dict(),
                           "config": asdict(config), "policy": policy_config.to_dict(), "state": state,
-                          "valid": last_valid, "detector": detector_state(detector, config.detector)}, ckpt_path)
+                          "valid": last_valid, "detector": detector_state(detector, config.detector)}, path)
 
     policy.train()
     try:
@@ -172,6 +184,8 @@ def train_scoa(out_dir: str | Path, config: ScoaConfig | str = "cpu", resume: bo
                 t0 = time.perf_counter()
                 u = state["step"]
                 rl = u >= config.il_updates and config.rl_weight > 0
+                for group in optimizer.param_groups:
+                    group["lr"] = config.rl_lr if rl and config.rl_lr is not None else config.lr
                 mode = EpisodeMode(gate=config.gate, answers="oracle", oracle=True,
                                    actions="sample" if rl or config.forcing == "student" else "teacher", learn=True)
                 noise = runs.seeded_generator(config.seed, _NOISE, u)
@@ -206,6 +220,9 @@ def train_scoa(out_dir: str | Path, config: ScoaConfig | str = "cpu", resume: bo
                     last_valid = {"goal_progress": summary["goal_progress"], "success": summary["success"],
                                   "questions": summary["questions_per_episode"]}
                     row |= {f"valid_{k}": f"{v:.4f}" for k, v in last_valid.items()}
+                    if last_valid["goal_progress"] > state.get("best_goal_progress", -math.inf):
+                        state["best_goal_progress"], state["best_step"] = last_valid["goal_progress"], state["step"]
+                        save(out / BEST)
                 log.write(row)
                 bar.update(1)
                 bar.set_postfix(loss=f"{state['last']['loss']:.3f}", ask=f"{asked / decisions:.2f}")
@@ -218,7 +235,8 @@ def train_scoa(out_dir: str | Path, config: ScoaConfig | str = "cpu", resume: bo
                "train_seconds": round(state["seconds"], 1), "parameters": sum(p.numel() for p in policy.parameters()),
                "weta_loss": config.weta_loss, "wata_loss": config.wata_loss, "train_gate": config.train_gate,
                **{f"train_{k}": v for k, v in state["last"].items()},
-               **{f"valid_{k}": v for k, v in last_valid.items()}}
+               **{f"valid_{k}": v for k, v in last_valid.items()},
+               "best_step": state.get("best_step"), "best_valid_goal_progress": state.get("best_goal_progress")}
     (out / runs.METRICS).write_text(json.dumps(metrics, indent=2) + "\n")
     return metrics
 

@@ -3,6 +3,7 @@ IL + A2C, resuming exactly, evaluating with every gate, oracle-free self-Q&A, th
 the trainer's registration and the results tool's dry run and docs section."""
 
 import importlib.util
+import csv
 import json
 import subprocess
 import sys
@@ -47,6 +48,20 @@ def test_tiny_training_runs_imitation_then_a2c_and_writes_its_run(trained):
     policy, detector, ckpt = load_scoa(run / "checkpoint.pt")
     assert ckpt["kind"] == "scoa" and ckpt["state"]["step"] == 4
     assert json.loads((run / "metrics.json").read_text())["train_gate"] == "learned"
+
+
+def test_the_rl_phase_runs_at_its_own_rate_and_the_best_validation_is_kept(tmp_path):
+    run = tmp_path / "validated"
+    config = replace(TINY, valid_every=1, rl_lr=1e-4)
+    metrics = train_scoa(run, config, progress=False)
+    rows = list(csv.DictReader((run / "log.csv").open()))
+    progress = [float(r["valid_goal_progress"]) for r in rows]
+    best = max(range(len(progress)), key=lambda k: (progress[k], -k))  # the first of the best
+    assert metrics["best_step"] == best + 1 and metrics["best_valid_goal_progress"] == pytest.approx(progress[best])
+    _, _, kept = load_scoa(run / "best.pt")
+    assert kept["state"]["step"] == best + 1
+    _, _, last = load_scoa(run / "checkpoint.pt")
+    assert [g["lr"] for g in last["optimizer"]["param_groups"]] == [1e-4]  # TINY's lr is 3e-3; RL ran at rl_lr
 
 
 def test_a_stopped_run_resumes_to_the_same_weights(trained):

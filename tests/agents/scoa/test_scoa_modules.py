@@ -209,6 +209,19 @@ def test_each_gate_decision_pays_its_own_question_and_the_moves_pay_none():
     assert critic.item() == a2c_loss(log_probs, values, targets, 0.5)[1].item()
 
 
+def test_normalised_advantages_keep_the_penalty_weighed_against_the_progress():
+    log_probs = torch.tensor([-1.0, -0.5, -0.2], requires_grad=True)
+    gate = torch.tensor([-0.2, -0.4, -0.1], requires_grad=True)
+    values, targets = torch.zeros(3), torch.tensor([4.0, 0.0, -4.0])  # advantages +4, 0, -4: std 4
+    penalties = torch.tensor([-4.0, 0.0, 0.0])
+    actor, _ = a2c_loss(log_probs, values, targets, 0.5, gate, penalties, normalize=True)
+    actor.backward()
+    assert log_probs.grad.tolist() == pytest.approx([-1 / 3, 0.0, 1 / 3])  # -(A - mean) / std / 3
+    assert gate.grad.tolist() == pytest.approx([0.0, 0.0, 1 / 3])  # the question cost what its step gained
+    one, _ = a2c_loss(torch.tensor([-1.0]), torch.zeros(1), torch.tensor([3.0]), 0.5, normalize=True)
+    assert one.item() == 0.0  # one step: nothing to compare it with
+
+
 # --- bad input -----------------------------------------------------------------------------------------
 def test_an_oracle_free_run_given_an_oracle_only_setting_is_refused():
     with pytest.raises(InvalidValueError, match=r"oracle-free run \(oracle=False\) cannot use answers='oracle'"):
