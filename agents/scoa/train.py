@@ -62,11 +62,12 @@ def returns(rewards: list[float], gamma: float, bootstrap: float) -> torch.Tenso
 
 def a2c_loss(log_probs: torch.Tensor, values: torch.Tensor, targets: torch.Tensor, critic_weight: float,
              gate_log_probs: torch.Tensor | None = None, penalties: torch.Tensor | None = None,
-             normalize: bool = False) -> tuple[torch.Tensor, torch.Tensor]:
+             normalize: bool = False, value_scale: float = 1.0) -> tuple[torch.Tensor, torch.Tensor]:
     """Eq. 11 with the rewards assigned as the paper assigns them (section 3.4: the progress reward to the
     navigation and question policies, the asking penalty to the whether-to-ask policy π_φ): the actor
     ``−mean_t [log π(a_t) A_t + log π_φ(b_t) (A_t + r^a_t)]`` with ``A_t = R^p_t − V(h_t)`` the progress advantage
-    (no gradient) and ``r^a_t`` the step's own asking penalty, and the critic ``critic_weight × mean_t A_t²``.
+    (no gradient) and ``r^a_t`` the step's own asking penalty, and the critic ``critic_weight × mean_t A_t²``
+    in units of ``value_scale``: ``values`` estimate ``R^p_t / value_scale`` (:func:`value_scale`).
     ``normalize``: both advantages less ``mean_t A_t`` and over ``std_t A_t`` (the penalty keeps its weight
     against the progress it competes with; one step, or equal advantages: over 1).
 
@@ -82,7 +83,7 @@ def a2c_loss(log_probs: torch.Tensor, values: torch.Tensor, targets: torch.Tenso
     next optimal view), backpropagates through a recurrent state and through the Gumbel-softmax gate inside
     each step, and acts on a joint (ask, move) decision: none of it fits SB3's feed-forward policy and fixed
     loss."""
-    advantage = (targets - values).detach()
+    advantage = (targets - value_scale * values).detach()
     gate_advantage = advantage if penalties is None else advantage + penalties
     if normalize:
         centre, scale = advantage.mean(), advantage.std() if len(advantage) > 1 else torch.ones(())
@@ -91,7 +92,16 @@ def a2c_loss(log_probs: torch.Tensor, values: torch.Tensor, targets: torch.Tenso
     actor = -(log_probs * advantage).mean()
     if gate_log_probs is not None:
         actor = actor - (gate_log_probs * gate_advantage).mean()
-    return actor, critic_weight * ((targets - values) ** 2).mean()
+    return actor, critic_weight * ((targets / value_scale - values) ** 2).mean()
+
+
+def value_scale(config: ScoaConfig) -> float:
+    """The largest progress return an episode can have, ``progress_reward × Σ_{k<T} γ^k`` (T the environment's
+    ``max_steps``): the unit of the critic's estimate. In raw returns (up to ±38 in ``cpu``), most of which no
+    critic can predict from a sampled walk, the critic's loss was 5–14 against the imitation loss's ~1.2 in the
+    first RL updates of the ``cpu`` run, and its gradient through the shared state took most of each clipped
+    update: the greedy validation goal progress fell from +0.30 to −0.10 within 50 RL updates."""
+    return config.progress_reward * sum(config.gamma ** k for k in range(config.env.max_steps))
 
 
 def episode_losses(result: EpisodeResult, config: ScoaConfig, rl: bool, learned_gate: bool) -> dict:
@@ -121,11 +131,12 @@ def episode_losses(result: EpisodeResult, config: ScoaConfig, rl: bool, learned_
             chosen = [ASK if "ask" in s and float(s["ask"][0].detach()) > 0.5 else NO_ASK for s in steps]
             gate_log_probs = torch.stack([s["gate_logits"].log_softmax(-1)[0, k] if "ask" in s else zero
                                           for s, k in zip(steps, chosen)])
-        bootstrap = 0.0 if result.last_value is None else float(result.last_value)
+        scale = value_scale(config)
+        bootstrap = 0.0 if result.last_value is None else scale * float(result.last_value)
         targets = returns(progress, config.gamma, bootstrap)
         out["actor_loss"], out["critic_loss"] = a2c_loss(log_probs, torch.stack([s["value"] for s in steps]), targets,
                                                          config.critic_weight, gate_log_probs, penalties,
-                                                         config.normalize_advantage)
+                                                         config.normalize_advantage, scale)
     else:
         out["actor_loss"] = out["critic_loss"] = zero
     return out

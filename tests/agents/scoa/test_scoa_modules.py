@@ -2,6 +2,7 @@
 action head (eqs. 7–8), the candidates, the gates, A2C's returns and loss (eq. 11), and bad input."""
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -10,10 +11,10 @@ import torch.nn.functional as F
 
 from agents.scoa.baselines import Gate
 from agents.scoa.candidates import Candidate, candidates, encode_texts, side_of
-from agents.scoa.config import ScoaConfig
+from agents.scoa.config import TINY, ScoaConfig
 from agents.scoa.episode import EpisodeMode
 from agents.scoa.policy import ScoaPolicy, ScoaPolicyConfig
-from agents.scoa.train import a2c_loss, returns
+from agents.scoa.train import a2c_loss, returns, value_scale
 from agents.scoa.wata import WaTA, best_question, confirm_loss, masked_softmax, wata_kl
 from agents.scoa.weta import ASK, NO_ASK, WeTA, gumbel_softmax, normalised_entropy, pseudo_label, weta_loss
 from moca_sim.dialog.questions import Question
@@ -220,6 +221,16 @@ def test_normalised_advantages_keep_the_penalty_weighed_against_the_progress():
     assert gate.grad.tolist() == pytest.approx([0.0, 0.0, 1 / 3])  # the question cost what its step gained
     one, _ = a2c_loss(torch.tensor([-1.0]), torch.zeros(1), torch.tensor([3.0]), 0.5, normalize=True)
     assert one.item() == 0.0  # one step: nothing to compare it with
+
+
+def test_the_critic_estimates_the_return_in_units_of_its_bound():
+    log_probs = torch.tensor([-1.0, -0.5], requires_grad=True)
+    values, targets = torch.tensor([0.25, 0.5]), torch.tensor([3.0, 0.0])
+    actor, critic = a2c_loss(log_probs, values, targets, 0.5, value_scale=4.0)
+    assert critic.item() == pytest.approx(0.5 * ((0.75 - 0.25) ** 2 + (0.0 - 0.5) ** 2) / 2)
+    assert actor.item() == pytest.approx(-((-1.0 * (3.0 - 1.0)) + (-0.5 * (0.0 - 2.0))) / 2)  # A = R - 4 V
+    config = replace(TINY, progress_reward=2.0, gamma=0.5)
+    assert value_scale(config) == pytest.approx(2.0 * (2 - 0.5 ** (TINY.env.max_steps - 1)))
 
 
 # --- bad input -----------------------------------------------------------------------------------------
