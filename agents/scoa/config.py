@@ -71,7 +71,12 @@ class ScoaConfig:
     (in actions) and (−) otherwise (``Stop``: + on success), plus ``question_penalty`` per question. ``epsilon`` is
     eq. 2's entropy threshold (normalised entropy), ``gamma`` the discount, ``critic_weight`` λ_RL. ``weta_loss`` /
     ``wata_loss`` False train without ``L_WeTA`` / ``L_WaTA`` (the ablations); ``train_gate`` is the gate the
-    rollouts ask with (SCoA's: ``learned``). Every ``valid_every`` updates the greedy policy is validated
+    rollouts ask with (SCoA's: ``learned``). ``oracle_answer_share`` is the share of the training's questions whose
+    answer in the state is the oracle's; the rest get the self-answer the agent will have at test. (With the
+    oracle's answer at every question, the cpu run's greedy walk at update 350 turned in place after two moves
+    on 3 of 3 valid_seen episodes with self-answers, while with the never-ask gate it walked, goal progress +1.00,
+    −0.50, +0.25, and with the oracle's answers +3.00, +0.75, 0.00: self-answers were states it had never
+    learned to act from.) Every ``valid_every`` updates the greedy policy is validated
     oracle-free; the checkpoint of the best goal progress so far is kept beside the last (``best.pt``)."""
 
     sizes: ScoaSizes = field(default_factory=ScoaSizes)
@@ -85,6 +90,7 @@ class ScoaConfig:
     lr: float = 1e-3
     rl_lr: float | None = 1e-4
     normalize_advantage: bool = True
+    oracle_answer_share: float = 0.5
     grad_clip: float = 5.0
     gamma: float = 0.95
     critic_weight: float = 0.5
@@ -109,6 +115,7 @@ class ScoaConfig:
         _number("progress_reward", self.progress_reward, 0.0, math.inf)
         _number("question_penalty (a cost, added to the reward)", self.question_penalty, -math.inf, 0.0)
         _number("rl_weight", self.rl_weight, 0.0, math.inf)
+        _number("oracle_answer_share", self.oracle_answer_share, 0.0, 1.0)
         for name in ("lr", "rl_lr"):
             if getattr(self, name) is not None:
                 _number(name, getattr(self, name), 1e-12, 10.0)

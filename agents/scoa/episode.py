@@ -3,7 +3,9 @@ oracle's or its own answers, and, when learning, every term the losses need.
 
 :class:`EpisodeMode` says how the episode runs: the :class:`~agents.scoa.baselines.Gate`; ``answers``
 ``oracle`` (the oracle answers the chosen question) or ``self`` (the self-answer stands in, as the paper
-evaluates SCoA); ``oracle`` False removes the oracle altogether (then ``answers='oracle'``, the teacher and
+evaluates SCoA), with ``oracle_share`` < 1 only that share of the asked steps' states getting the oracle's
+answer (the rest the self-answer, drawn from the episode's noise: how SCoA trains, so that it learns to act on
+both); ``oracle`` False removes the oracle altogether (then ``answers='oracle'``, the teacher and
 learning, which all need it, are errors); ``actions`` ``teacher`` (walk the shortest-path teacher,
 :func:`agents.nav.env.teacher_action`), ``sample`` (from ``p^a``) or ``greedy`` (its argmax); ``learn`` keeps
 the graph and the loss terms.
@@ -51,10 +53,17 @@ class EpisodeMode:
     oracle: bool = False
     actions: str = "greedy"
     learn: bool = False
+    oracle_share: float = 1.0
 
     def __post_init__(self) -> None:
         check_choice("answers", self.answers, ANSWERS)
         check_choice("actions", self.actions, ACTIONS)
+        share = self.oracle_share
+        if isinstance(share, bool) or not isinstance(share, (int, float)) or not 0.0 <= share <= 1.0:
+            raise InvalidValueError(f"oracle_share must be a number in [0, 1], got {share!r}")
+        if share < 1.0 and self.answers != "oracle":
+            raise InvalidValueError(f"oracle_share {share} needs the oracle's answers (answers='oracle'), "
+                                    f"got answers={self.answers!r}")
         if not self.oracle:
             needs = [what for what, on in (("answers='oracle'", self.answers == "oracle"),
                                            ("actions='teacher'", self.actions == "teacher"),
@@ -110,8 +119,8 @@ def run_episode(env: gymnasium.Env, policy: ScoaPolicy, detector, seed: int, ind
     actions (None: no noise, and sampling is refused)."""
     from moca_sim.envs.vdn import MOVES
 
-    if mode.actions == "sample" and noise is None:
-        raise InvalidValueError("sampled actions need a generator (noise=)")
+    if (mode.actions == "sample" or mode.oracle_share < 1.0) and noise is None:
+        raise InvalidValueError("sampled actions and a mixed oracle_share need a generator (noise=)")
     base = env.unwrapped
     vocab = base.vocab
     n_slots = policy.config.candidates
@@ -148,7 +157,8 @@ def run_episode(env: gymnasium.Env, policy: ScoaPolicy, detector, seed: int, ind
                 i = int(best_question(alpha_q)[0])
                 ask = mode.gate.decide(gate_logits, plain_probs, policy.config.tau, noise if mode.learn else None, rng)
                 ask_value = float(ask[0].detach())
-                if ask_value > 0.5 and mode.answers == "oracle":
+                if ask_value > 0.5 and mode.answers == "oracle" and (
+                        mode.oracle_share >= 1.0 or float(torch.rand((), generator=noise)) < mode.oracle_share):
                     answer, yes = link.answer(cands, i)
                     s = policy.answer_embedding(torch.tensor([float(yes)]))
                 else:

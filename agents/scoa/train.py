@@ -198,7 +198,8 @@ def train_scoa(out_dir: str | Path, config: ScoaConfig | str = "cpu", resume: bo
                 for group in optimizer.param_groups:
                     group["lr"] = config.rl_lr if rl and config.rl_lr is not None else config.lr
                 mode = EpisodeMode(gate=config.gate, answers="oracle", oracle=True,
-                                   actions="sample" if rl or config.forcing == "student" else "teacher", learn=True)
+                                   actions="sample" if rl or config.forcing == "student" else "teacher", learn=True,
+                                   oracle_share=config.oracle_answer_share)
                 noise = runs.seeded_generator(config.seed, _NOISE, u)
                 totals: dict[str, float] = {}
                 loss = torch.zeros(())

@@ -106,6 +106,30 @@ def test_every_gate_evaluates_oracle_free_and_the_trace_draws(trained, tmp_path)
     assert Path(video.stdout.split("wrote ")[1].strip()).stat().st_size > 0
 
 
+def test_training_episodes_mix_the_oracle_answers_with_self_answers_at_the_oracle_share(trained):
+    from agents import runs
+    from agents.scoa.episode import run_episode
+
+    policy, detector, ckpt = load_scoa(trained[0] / "straight" / "checkpoint.pt")
+    env = trained_env(ckpt).make()
+    try:
+        def answered(share: float) -> list[bool]:
+            mode = EpisodeMode(gate=Gate("always"), answers="oracle", oracle=True, actions="sample", learn=True,
+                               oracle_share=share)
+            result = run_episode(env, policy, detector, 0, 0, mode, runs.seeded_generator(0, 0, 0))
+            return [s.self_answer for s in result.trace if s.asked]
+
+        assert not any(answered(1.0)) and all(answered(0.0)) and answered(0.0)
+        mixed = answered(0.5)
+        assert any(mixed) and not all(mixed) and mixed == answered(0.5)  # drawn from the episode's noise
+    finally:
+        env.close()
+    with pytest.raises(InvalidValueError, match=r"oracle_share must be a number in \[0, 1\], got 1.5"):
+        EpisodeMode(answers="oracle", oracle=True, oracle_share=1.5)
+    with pytest.raises(InvalidValueError, match="oracle_share 0.5 needs the oracle's answers"):
+        EpisodeMode(oracle_share=0.5)
+
+
 def test_the_oracle_answers_the_target_questions_with_their_text_and_whether_it_confirms(trained):
     from agents.scoa.candidates import candidates
     from agents.scoa.env import OracleLink, target_class
