@@ -164,6 +164,14 @@ def _valid_sets(config: SpeakerTrainConfig) -> dict[str, list[dict]]:
     return sets
 
 
+def _scores(speaker, train_set: list[dict], valid_sets: dict, vocab, config: SpeakerTrainConfig) -> dict:
+    """``train_bleu4`` on the training set's first ``valid_episodes`` and each validation split's metrics."""
+    valid = {"train_bleu4": score(speaker, train_set[:config.valid_episodes], vocab)["bleu4"]}
+    for split, trajectories in valid_sets.items():
+        valid |= {f"{split}_{k}": v for k, v in score(speaker, trajectories, vocab).items()}
+    return valid
+
+
 def train_speaker(out_dir: str | Path, config: SpeakerTrainConfig | str = "cpu", resume: bool = True,
                   progress: bool = True) -> dict:
     """Train the speaker into ``out_dir`` (see the module doc); its final metrics."""
@@ -230,15 +238,15 @@ def train_speaker(out_dir: str | Path, config: SpeakerTrainConfig | str = "cpu",
                    "seconds": f"{state['seconds']:.2f}"}
             if state["step"] % config.valid_every == 0 or state["step"] == total:
                 valid_sets = valid_sets if valid_sets is not None else _valid_sets(config)
-                valid = {"train_bleu4": score(speaker, train_set[:config.valid_episodes], vocab)["bleu4"]}
-                for split, trajectories in valid_sets.items():
-                    valid |= {f"{split}_{k}": v for k, v in score(speaker, trajectories, vocab).items()}
+                valid = _scores(speaker, train_set, valid_sets, vocab, config)
                 row |= {k: f"{v:.4f}" for k, v in valid.items()}
             log.write(row)
             bar.update(1)
             bar.set_postfix(loss=f"{state['loss']:.3f}")
             if state["step"] % config.save_every == 0:
                 save()
+        if valid_sets is None:  # resumed at its end: score it here, with this code's validation episodes
+            valid = _scores(speaker, train_set, _valid_sets(config), vocab, config)
         save()
     metrics = {"kind": KIND, "step": state["step"], "loss": state["loss"], "train_seconds": round(state["seconds"], 1),
                "train_episodes": len(train_set), "parameters": sum(p.numel() for p in speaker.parameters()), **valid}

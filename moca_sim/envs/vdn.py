@@ -3,8 +3,9 @@ oracle to ask, as ``VdnEnv`` (Gymnasium id ``MocaSim/VDN-v0``).
 
 **Episode.** ``reset`` poses episode ``k`` of the environment's seed: the first reset after
 ``reset(seed=s)`` is episode 0 of seed ``s``, each later reset without a seed the next one
-(``options={"episode_index": k}`` picks one). Episode ``k`` is a pure function of ``(s, k)``: a
-generator seeded with them draws the scene from the scene source (``scenes``; by default
+(``options={"episode_index": k}`` picks one). Episode ``k`` is a pure function of ``(s, k)`` and the split
+(valid_seen and tests_seen, which share train's floor plans, pose other episodes than train's:
+:func:`episode_salt`): a generator seeded with them draws the scene from the scene source (``scenes``; by default
 :class:`RoomScenes`, a room type of ``room_types`` and a floor plan of the dataset split's scene
 seeds, :data:`moca_sim.data.splits.SCENE_SEEDS`, in the split's style) and the seed of
 :func:`~moca_sim.tasks.navigation.sample_navigation_episode`. ``options={"episode": e, "scene": spec}``
@@ -65,7 +66,7 @@ import numpy as np
 from gymnasium import spaces
 
 from moca_sim.catalog.classes import ROOM_TYPES, check_room_type
-from moca_sim.data.splits import SCENE_SEEDS, is_unseen
+from moca_sim.data.splits import SCENE_SEEDS, SEEN_SPLITS, SPLITS, is_unseen
 from moca_sim.data.splits import check_split as check_dataset_split
 from moca_sim.dialog.history import dialog_start
 from moca_sim.dialog.oracle import Oracle
@@ -217,6 +218,16 @@ def _check_seeds(seeds: object) -> tuple[int, int]:
             or not 0 <= seeds[0] < seeds[1]):
         raise InvalidValueError(f"seeds must be (start, stop) with 0 <= start < stop, got {seeds!r}")
     return int(seeds[0]), int(seeds[1])
+
+
+def episode_salt(scenes: object) -> tuple[int, ...]:
+    """What the scene source's split adds to an episode's draw: the seen splits other than train (valid_seen,
+    tests_seen), which draw the train split's floor plans, add their index in
+    :data:`~moca_sim.data.splits.SPLITS`, so that their episode ``k`` of seed ``s`` is not train's (it was, until
+    this salt: every valid_seen figure measured training episodes); train, the unseen splits (floor plans of their
+    own) and a source without a ``split`` add nothing."""
+    split = getattr(scenes, "split", None)
+    return (SPLITS.index(split),) if split in SEEN_SPLITS and split != "train" else ()
 
 
 def check_int(what: str, value: object, low: int, high: int | None = None) -> int:
@@ -439,8 +450,9 @@ class VdnEnv(gymnasium.Env[dict[str, np.ndarray], int]):
         return options
 
     def _draw(self, index: int) -> tuple[SceneSpec, NavigationEpisode]:
-        """Episode ``index`` of the seed: the scene and the episode seed drawn from ``(seed, index)``."""
-        rng = np.random.default_rng((self._base_seed, index, 17))
+        """Episode ``index`` of the seed: the scene and the episode seed drawn from ``(seed, index)`` and, for a seen
+        split other than train (:func:`episode_salt`), the split."""
+        rng = np.random.default_rng((self._base_seed, index, 17, *episode_salt(self.scenes)))
         why = ""
         for _ in range(SCENE_DRAWS):
             spec = self.scenes(rng)

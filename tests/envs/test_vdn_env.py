@@ -255,3 +255,14 @@ def test_evaluate_scores_policies_with_the_evaluations_metrics():
         assert again == scores
         _, floor = evaluate(e, RandomPolicy(e, seed=0), episodes=3, seed=0)
         assert floor["spl"] < 1.0 and floor["questions_per_episode"] > 0
+
+
+def test_the_seen_evaluation_splits_pose_other_episodes_than_train_on_its_floor_plans():
+    def first_episodes(split: str) -> list:
+        with VdnEnv(scenes=RoomScenes(("Bathroom",), split=split, seeds=(2, 4)), width=32, height=32) as e:
+            return [e.reset(seed=5, options={"episode_index": k})[1]["episode_id"] for k in range(4)]
+
+    train, seen, tests = first_episodes("train"), first_episodes("valid_seen"), first_episodes("tests_seen")
+    assert not set(train) & set(seen) and not set(train) & set(tests) and not set(seen) & set(tests)
+    assert first_episodes("valid_unseen") != seen  # the unseen split draws as it did (its own style)
+    assert train == first_episodes("train")
