@@ -154,14 +154,13 @@ def _run_scoa(row: Row, out: Path, split: str, rooms, episodes: int, seed: int, 
     from agents.scoa.baselines import Gate
     from agents.scoa.episode import EpisodeMode
 
-    policy, detector, ckpt = load_scoa(scoa_checkpoint(out / "runs" / row.run))
+    policy, views, ckpt = load_scoa(scoa_checkpoint(out / "runs" / row.run))
     gate = Gate(row.gate, rate=0.0 if rate is None else rate, seed=seed)
     mode = EpisodeMode(gate=gate, answers=row.answers, oracle=row.oracle)
     env = _houses(trained_env(ckpt), split, rooms).make()
-    min_pixels = ckpt["config"]["detector"]["min_pixels"]
     try:
         for k in range(len(scores), episodes):
-            result = evaluate_episode(env, policy, detector, seed, k, mode, min_pixels)
+            result = evaluate_episode(env, policy, views, seed, k, mode)
             if k == 0:
                 write_trace(env, result, out / "eval" / row.key / f"{split}_trace0.json")
             record(result.metrics)

@@ -13,7 +13,7 @@ from pathlib import Path
 
 from agents import runs
 from agents.nav.env import EnvConfig
-from agents.scoa.candidates import detector_from_state
+from agents.scoa.candidates import ViewQuestions, detector_from_state
 from agents.scoa.config import config_from_dict
 from agents.scoa.episode import EpisodeMode, EpisodeResult, run_episode
 from agents.scoa.policy import ScoaPolicy, ScoaPolicyConfig
@@ -23,12 +23,14 @@ KIND = "scoa"
 
 
 def load_scoa(path: str | Path):
-    """The policy (eval mode), its embedded detector and the checkpoint of a ``scoa`` checkpoint; another kind of
-    checkpoint is an error naming both."""
+    """The policy (eval mode), its detector's questions about a frame (:class:`ViewQuestions` of the embedded
+    detector at the trained ``min_pixels``) and the checkpoint of a ``scoa`` checkpoint; another kind of checkpoint
+    is an error naming both."""
     ckpt = runs.read_checkpoint(path, KIND)
     policy = ScoaPolicy(ScoaPolicyConfig(**ckpt["policy"]))
     policy.load_state_dict(ckpt["model"])
-    return policy.eval(), detector_from_state(ckpt["detector"]), ckpt
+    views = ViewQuestions(detector_from_state(ckpt["detector"]), ckpt["config"]["detector"]["min_pixels"])
+    return policy.eval(), views, ckpt
 
 
 def trained_env(ckpt: dict) -> EnvConfig:
@@ -45,23 +47,23 @@ def summarize(scores: list[dict]) -> dict:
     return summary
 
 
-def evaluate_episode(env, policy: ScoaPolicy, detector, seed: int, index: int, mode: EpisodeMode,
-                     min_pixels: int = 4) -> EpisodeResult:
+def evaluate_episode(env, policy: ScoaPolicy, views: ViewQuestions, seed: int, index: int,
+                     mode: EpisodeMode) -> EpisodeResult:
     """Episode ``index`` of ``seed`` run greedily in ``mode`` (which must not learn)."""
     was = policy.training
     policy.eval()
     try:
-        return run_episode(env, policy, detector, seed, index, mode, None, min_pixels=min_pixels)
+        return run_episode(env, policy, views, seed, index, mode, None)
     finally:
         policy.train(was)
 
 
-def evaluate_policy(policy: ScoaPolicy, detector, env_config: EnvConfig, episodes: int, seed: int,
-                    mode: EpisodeMode, min_pixels: int = 4) -> tuple[list[dict], dict]:
+def evaluate_policy(policy: ScoaPolicy, views: ViewQuestions, env_config: EnvConfig, episodes: int, seed: int,
+                    mode: EpisodeMode) -> tuple[list[dict], dict]:
     """Every episode's metrics and their :func:`summarize` on episodes ``0..episodes-1`` of ``seed``."""
     env = env_config.make()
     try:
-        scores = [evaluate_episode(env, policy, detector, seed, k, mode, min_pixels).metrics for k in range(episodes)]
+        scores = [evaluate_episode(env, policy, views, seed, k, mode).metrics for k in range(episodes)]
     finally:
         env.close()
     return scores, summarize(scores)

@@ -7,11 +7,16 @@ and the side of the frame its mask's centre lies in (the left, middle or right t
 direction of :data:`moca_sim.dialog.DIRECTIONS` (the questions ``MocaSim/VDN-v0``'s own ``Ask`` actions put), so
 that there is always something to ask. A (class, direction) pair is asked once; the first ``limit`` candidates
 are kept, the target's first, then the detections best score first.
+
+:class:`ViewQuestions` remembers a frame's questions by the frame's bytes: the houses stand still while the agent
+walks, so a pose seen again (turning in place, a revisited cell, the next episode in the same house) renders the
+same frame, and the mask generator, the larger share of a SCoA step's time, runs once per distinct frame.
 """
 
 from __future__ import annotations
 
 import hashlib
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
@@ -113,6 +118,35 @@ def view_questions(detector: MaskGenerator, rgb: np.ndarray, min_pixels: int = 4
         found[key] = max(found.get(key, 0.0), det.score)
     ranked = sorted(found.items(), key=lambda kv: (-kv[1], kv[0]))
     return [(Question("yes_no", cls, side), score) for (cls, side), score in ranked]
+
+
+class ViewQuestions:
+    """:func:`view_questions` of a frozen ``detector`` at ``min_pixels``, remembered for the last ``capacity``
+    distinct frames (keyed by a digest of the frame's bytes and shape: the same frame, the same questions, as the
+    detector is deterministic in eval mode). ``hits`` and ``misses`` count the look-ups."""
+
+    def __init__(self, detector: MaskGenerator, min_pixels: int = 4, capacity: int = 200_000):
+        if isinstance(capacity, bool) or not isinstance(capacity, int) or capacity < 0:
+            raise InvalidValueError(f"the frame cache's capacity must be an integer >= 0, got {capacity!r}")
+        self.detector, self.min_pixels, self.capacity = detector, min_pixels, capacity
+        self._seen: OrderedDict[bytes, list[tuple[Question, float]]] = OrderedDict()
+        self.hits = self.misses = 0
+
+    def __call__(self, rgb: np.ndarray) -> list[tuple[Question, float]]:
+        frame = np.ascontiguousarray(rgb)
+        key = hashlib.blake2b(frame.data, digest_size=16, person=repr(frame.shape).encode()[:16]).digest()
+        found = self._seen.get(key)
+        if found is not None:
+            self.hits += 1
+            self._seen.move_to_end(key)
+            return list(found)
+        self.misses += 1
+        found = view_questions(self.detector, frame, self.min_pixels)
+        if self.capacity:
+            self._seen[key] = found
+            if len(self._seen) > self.capacity:
+                self._seen.popitem(last=False)
+        return list(found)
 
 
 def candidates(target_class: str | None, seen: list[tuple[Question, float]], limit: int) -> list[Candidate]:

@@ -76,14 +76,20 @@ class ScoaConfig:
     oracle's answer at every question, the cpu run's greedy walk at update 350 turned in place after two moves
     on 3 of 3 valid_seen episodes with self-answers, while with the never-ask gate it walked, goal progress +1.00,
     −0.50, +0.25, and with the oracle's answers +3.00, +0.75, 0.00: self-answers were states it had never
-    learned to act from.) Every ``valid_every`` updates the greedy policy is validated
-    oracle-free; the checkpoint of the best goal progress so far is kept beside the last (``best.pt``)."""
+    learned to act from.) ``epsilon`` 0.75 asks unless one of the six actions has about 0.6 of the
+    probability: at 0.5 (about 0.8) the label never said "do not ask" on the cpu run's policy, whose
+    normalised entropies at update 350 lay between 0.69 and 0.77 (5th–95th percentile, 240 valid_seen steps;
+    median 0.75), so the gate learned to ask at 97–98 % of training steps and at every validation step,
+    which is the always-ask baseline. The imitation phase is 600 updates (1,200 episodes): after 300 (and 50 of
+    RL), that run's greedy walk was one RotateRight ×3, MoveAhead loop on 4 of 4 valid_seen episodes. Every
+    ``valid_every`` updates the greedy policy is validated oracle-free; the checkpoint of the best goal
+    progress so far is kept beside the last (``best.pt``)."""
 
     sizes: ScoaSizes = field(default_factory=ScoaSizes)
     env: EnvConfig = SCOA_ENV
     detector: DetectorConfig = field(default_factory=DetectorConfig)
     updates: int = 1500
-    il_updates: int = 300
+    il_updates: int = 600
     forcing: str = "student"
     max_updates: int | None = None
     batch_episodes: int = 2
@@ -95,7 +101,7 @@ class ScoaConfig:
     gamma: float = 0.95
     critic_weight: float = 0.5
     rl_weight: float = 1.0
-    epsilon: float = 0.5
+    epsilon: float = 0.75
     progress_reward: float = 2.0
     question_penalty: float = -1.0
     weta_loss: bool = True
@@ -131,7 +137,7 @@ class ScoaConfig:
         return Gate(self.train_gate, seed=self.seed)
 
 
-#: Sized for a 2-core CPU: 64×64 frames of 4-room houses, 1,500 updates of 2 episodes (300 of imitation first), the mask
+#: Sized for a 2-core CPU: 64×64 frames of 4-room houses, 1,500 updates of 2 episodes (600 of imitation first), the mask
 #: generator of ``moca-sim train maskgen`` as detector (the committed reference checkpoint), validated every 50.
 CPU = ScoaConfig(valid_every=50)
 #: Nearer the paper's sizes (d_l 512, a larger CNN, N = 36 candidates), meant for a GPU.

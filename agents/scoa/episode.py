@@ -25,7 +25,7 @@ import torch
 
 from agents.nav.env import teacher_action
 from agents.scoa.baselines import Gate
-from agents.scoa.candidates import candidates, encode_texts, view_questions
+from agents.scoa.candidates import ViewQuestions, candidates, encode_texts
 from agents.scoa.env import (
     OracleLink,
     actions_to_goal,
@@ -112,10 +112,11 @@ class EpisodeResult:
         return [asdict(s) for s in self.trace]
 
 
-def run_episode(env: gymnasium.Env, policy: ScoaPolicy, detector, seed: int, index: int, mode: EpisodeMode,
-                noise: torch.Generator | None = None, epsilon: float = 0.5, rewards: Rewards = Rewards(),
-                min_pixels: int = 4) -> EpisodeResult:
-    """Run episode ``index`` of ``seed`` (see the module doc); ``noise`` draws the Gumbel noise and the sampled
+def run_episode(env: gymnasium.Env, policy: ScoaPolicy, views: ViewQuestions, seed: int, index: int,
+                mode: EpisodeMode, noise: torch.Generator | None = None, epsilon: float = 0.5,
+                rewards: Rewards = Rewards()) -> EpisodeResult:
+    """Run episode ``index`` of ``seed`` (see the module doc), the candidates from ``views`` (the detector's
+    questions about each frame); ``noise`` draws the Gumbel noise and the sampled
     actions (None: no noise, and sampling is refused)."""
     from moca_sim.envs.vdn import MOVES
 
@@ -142,7 +143,7 @@ def run_episode(env: gymnasium.Env, policy: ScoaPolicy, detector, seed: int, ind
             rgb = obs["rgb"]
             teacher = teacher_action(env) if (mode.learn or mode.actions == "teacher") else None
             x = policy.patches(torch.as_tensor(rgb)[None])
-            cands = candidates(target, view_questions(detector, rgb, min_pixels), n_slots)
+            cands = candidates(target, views(rgb), n_slots)
             gate_logits = policy.weta(state[0])
             with torch.no_grad():
                 plain_probs = policy.advance(state, x, prev)[0].softmax(-1)

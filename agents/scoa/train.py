@@ -33,7 +33,7 @@ import torch.nn.functional as F
 
 from agents import runs
 from agents.nav.config import check_resumable, named
-from agents.scoa.candidates import build_detector, detector_from_state, detector_state
+from agents.scoa.candidates import ViewQuestions, build_detector, detector_from_state, detector_state
 from agents.scoa.config import CONFIGS, FREE, ScoaConfig
 from agents.scoa.episode import EpisodeMode, EpisodeResult, Rewards, run_episode
 from agents.scoa.policy import ScoaPolicy, ScoaPolicyConfig
@@ -142,12 +142,12 @@ def episode_losses(result: EpisodeResult, config: ScoaConfig, rl: bool, learned_
     return out
 
 
-def validate(policy: ScoaPolicy, detector, config: ScoaConfig) -> dict:
+def validate(policy: ScoaPolicy, views: ViewQuestions, config: ScoaConfig) -> dict:
     """The greedy policy's oracle-free summary (self-answers) on ``valid_episodes`` episodes of ``valid_split``."""
     from agents.scoa.agent import evaluate_policy
 
-    return evaluate_policy(policy, detector, config.env.with_split(config.valid_split), config.valid_episodes,
-                           config.seed, EpisodeMode(gate=config.gate), config.detector.min_pixels)[1]
+    return evaluate_policy(policy, views, config.env.with_split(config.valid_split), config.valid_episodes,
+                           config.seed, EpisodeMode(gate=config.gate))[1]
 
 
 def train_scoa(out_dir: str | Path, config: ScoaConfig | str = "cpu", resume: bool = True,
@@ -165,6 +165,7 @@ def train_scoa(out_dir: str | Path, config: ScoaConfig | str = "cpu", resume: bo
     if previous:
         check_resumable(previous["config"], config, FREE, ckpt_path)
     detector = detector_from_state(previous["detector"]) if previous else build_detector(config.detector)
+    views = ViewQuestions(detector, config.detector.min_pixels)
     torch.manual_seed(config.seed)
     env = config.env.make()
     policy_config = config.sizes.for_env(env)
@@ -205,8 +206,8 @@ def train_scoa(out_dir: str | Path, config: ScoaConfig | str = "cpu", resume: bo
                 loss = torch.zeros(())
                 asked = decisions = 0
                 for b in range(config.batch_episodes):
-                    result = run_episode(env, policy, detector, config.seed, u * config.batch_episodes + b, mode,
-                                         noise, config.epsilon, rewards, config.detector.min_pixels)
+                    result = run_episode(env, policy, views, config.seed, u * config.batch_episodes + b, mode,
+                                         noise, config.epsilon, rewards)
                     terms = episode_losses(result, config, rl, config.train_gate == "learned")
                     episode_loss = (terms["nav_loss"] + terms["weta_loss"] + terms["wata_loss"]
                                     + terms["confirm_loss"] + config.rl_weight * (terms["actor_loss"]
@@ -227,7 +228,7 @@ def train_scoa(out_dir: str | Path, config: ScoaConfig | str = "cpu", resume: bo
                 row = {"step": state["step"], "episodes": state["episodes"], "seconds": f"{state['seconds']:.2f}"}
                 row |= {k: f"{v:.5f}" for k, v in state["last"].items()}
                 if config.valid_split and (state["step"] % config.valid_every == 0 or state["step"] == total):
-                    summary = validate(policy, detector, config)
+                    summary = validate(policy, views, config)
                     policy.train()
                     last_valid = {"goal_progress": summary["goal_progress"], "success": summary["success"],
                                   "questions": summary["questions_per_episode"]}

@@ -180,7 +180,8 @@ class RoomScenes:
         return _room_scene(room, int(rng.integers(start, stop)), self.style_split)
 
 
-@lru_cache(maxsize=16)
+@lru_cache(maxsize=64)  # a split's 20 floor plans at each of a few house sizes (16 had the train split's
+# 20 generated again and again: 7 of 20 resets in a SCoA run)
 def _house_scene(seed: int, rooms: int, style_split: str) -> SceneSpec:
     return generate_house(seed, rooms, style_split)
 

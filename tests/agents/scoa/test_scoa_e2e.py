@@ -45,7 +45,7 @@ def test_tiny_training_runs_imitation_then_a2c_and_writes_its_run(trained):
     actor = [float(r.split(",")[header.index("actor_loss")]) for r in rows[1:]]
     assert actor[:2] == [0.0, 0.0] and any(a != 0.0 for a in actor[2:])  # IL updates, then IL + A2C
     assert all(float(r.split(",")[header.index("nav_loss")]) > 0 for r in rows[1:])
-    policy, detector, ckpt = load_scoa(run / "checkpoint.pt")
+    policy, views, ckpt = load_scoa(run / "checkpoint.pt")
     assert ckpt["kind"] == "scoa" and ckpt["state"]["step"] == 4
     assert json.loads((run / "metrics.json").read_text())["train_gate"] == "learned"
 
@@ -78,12 +78,12 @@ def test_a_stopped_run_resumes_to_the_same_weights(trained):
 
 def test_every_gate_evaluates_oracle_free_and_the_trace_draws(trained, tmp_path):
     out, _ = trained
-    policy, detector, ckpt = load_scoa(out / "straight" / "checkpoint.pt")
+    policy, views, ckpt = load_scoa(out / "straight" / "checkpoint.pt")
     env = trained_env(ckpt).make()
     try:
         asked = {}
         for gate in GATES:
-            result = evaluate_episode(env, policy, detector, 0, 0, EpisodeMode(gate=Gate(gate, rate=0.5)))
+            result = evaluate_episode(env, policy, views, 0, 0, EpisodeMode(gate=Gate(gate, rate=0.5)))
             m = result.metrics
             asked[gate] = (m["questions"], m["decisions"])
             assert m["questions"] == sum(s.asked for s in result.trace)
@@ -92,7 +92,7 @@ def test_every_gate_evaluates_oracle_free_and_the_trace_draws(trained, tmp_path)
             assert 0 <= m["answers_closer"] <= m["questions"]
         assert asked["never"][0] == 0
         assert asked["always"][0] == asked["always"][1]  # the target's questions are always there to ask
-        with_oracle = evaluate_episode(env, policy, detector, 0, 0,
+        with_oracle = evaluate_episode(env, policy, views, 0, 0,
                                        EpisodeMode(gate=Gate("always"), answers="oracle", oracle=True))
         assert all(not s.self_answer and s.answer for s in with_oracle.trace)
         trace = write_trace(env, with_oracle, tmp_path / "trace.json")
@@ -110,13 +110,13 @@ def test_training_episodes_mix_the_oracle_answers_with_self_answers_at_the_oracl
     from agents import runs
     from agents.scoa.episode import run_episode
 
-    policy, detector, ckpt = load_scoa(trained[0] / "straight" / "checkpoint.pt")
+    policy, views, ckpt = load_scoa(trained[0] / "straight" / "checkpoint.pt")
     env = trained_env(ckpt).make()
     try:
         def answered(share: float) -> list[bool]:
             mode = EpisodeMode(gate=Gate("always"), answers="oracle", oracle=True, actions="sample", learn=True,
                                oracle_share=share)
-            result = run_episode(env, policy, detector, 0, 0, mode, runs.seeded_generator(0, 0, 0))
+            result = run_episode(env, policy, views, 0, 0, mode, runs.seeded_generator(0, 0, 0))
             return [s.self_answer for s in result.trace if s.asked]
 
         assert not any(answered(1.0)) and all(answered(0.0)) and answered(0.0)
@@ -149,8 +149,8 @@ def test_the_oracle_answers_the_target_questions_with_their_text_and_whether_it_
 
 def test_the_summary_counts_the_questions(trained):
     out, _ = trained
-    policy, detector, ckpt = load_scoa(out / "straight" / "checkpoint.pt")
-    scores, summary = evaluate_policy(policy, detector, trained_env(ckpt), 2, 0, EpisodeMode(gate=Gate("always")))
+    policy, views, ckpt = load_scoa(out / "straight" / "checkpoint.pt")
+    scores, summary = evaluate_policy(policy, views, trained_env(ckpt), 2, 0, EpisodeMode(gate=Gate("always")))
     assert summary["episodes"] == 2
     assert summary["questions_per_episode"] == sum(s["questions"] for s in scores) / 2
     assert summary["asking_rate"] == 1.0

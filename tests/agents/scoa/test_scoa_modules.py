@@ -10,7 +10,7 @@ import torch
 import torch.nn.functional as F
 
 from agents.scoa.baselines import Gate
-from agents.scoa.candidates import Candidate, candidates, encode_texts, side_of
+from agents.scoa.candidates import Candidate, ViewQuestions, candidates, encode_texts, side_of, view_questions
 from agents.scoa.config import TINY, ScoaConfig
 from agents.scoa.episode import EpisodeMode
 from agents.scoa.policy import ScoaPolicy, ScoaPolicyConfig
@@ -162,6 +162,42 @@ def test_candidates_put_the_targets_four_first_and_ask_each_class_and_side_once(
     ids, valid = encode_texts(["Should I go left to the mug?"], navigation_vocab(), 3)
     assert ids.shape == (3, 12) and valid.tolist() == [True, False, False]
     assert (ids[0] != 0).sum() == 8  # should i go left to the mug ?
+
+
+
+class _CountingDetector:
+    """A stand-in mask generator: one detection whose class and side follow the frame's content, and a count of
+    the frames it was run on."""
+
+    def __init__(self):
+        self.runs = 0
+
+    def predict(self, rgb, min_pixels=4):
+        from types import SimpleNamespace
+
+        self.runs += 1
+        mask = np.zeros(rgb.shape[:2], bool)
+        mask[:, int(rgb[0, 0, 0]) % rgb.shape[1]] = True
+        name = ("Mug", "Apple")[int(rgb.mean()) % 2]
+        return [[SimpleNamespace(class_name=name, mask=mask, score=float(rgb[0, 0, 1]) / 255)]]
+
+
+def test_view_questions_run_the_detector_once_per_distinct_frame_and_answer_as_it_does():
+    rng = np.random.default_rng(0)
+    a, b, c = (rng.integers(0, 256, (12, 30, 3), dtype=np.uint8) for _ in range(3))
+    detector = _CountingDetector()
+    views = ViewQuestions(detector, min_pixels=4, capacity=2)
+    assert views(a) == view_questions(_CountingDetector(), a) and detector.runs == 1
+    assert views(a.copy()) == views(a) and detector.runs == 1 and views.hits == 2  # the same bytes: remembered
+    assert views(b) == view_questions(_CountingDetector(), b) and detector.runs == 2
+    views(c)  # a third distinct frame: the least recently seen (a) is forgotten
+    assert detector.runs == 3 and views.misses == 3
+    views(b)
+    views(a)
+    assert detector.runs == 4 and views.hits == 3
+    assert views(a.reshape(30, 12, 3)) is not None and detector.runs == 5  # the same bytes in another shape
+    with pytest.raises(InvalidValueError, match="capacity must be an integer >= 0"):
+        ViewQuestions(detector, capacity=-1)
 
 
 # --- gates -------------------------------------------------------------------------------------------
