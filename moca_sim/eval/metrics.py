@@ -271,22 +271,38 @@ def path_fidelity(path_cells: Sequence[Cell], reference_cells: Sequence[Cell], g
     is nDTW if the path ends within ``threshold`` of the reference's end, else 0. A cell repeated
     in a row (a rotation or a look in place) counts once in either path. 1.0 for a path that is
     its reference; cells off the grid or unable to reach a reference cell raise ValueError.
+
+    The grid's moves go both ways, so the distances come from one breadth-first search per distinct cell of
+    whichever of the two paths has fewer (a reference path crosses a house in about 30 cells; a walk that turns
+    in place stands on a few).
     """
     path, reference = _dedupe(path_cells), _dedupe(reference_cells)
     if not path or not reference:
         raise ValueError("path_cells and reference_cells must not be empty")
-    to_reference = [geodesic_distances(grid, r) for r in reference]
+    for r in reference:
+        if r not in grid:
+            raise InvalidValueError(f"goal cell {r} is not on the navigation grid")
+    dist = _pair_hops(grid, {c for c in path if c in grid}, set(reference))
     for c in path:
-        if c not in to_reference[0]:
+        if (c, reference[0]) not in dist:
             raise ValueError(f"path cell {c} is not on the navigation grid or cannot reach the reference path")
+    step = grid.step
     inf = math.inf
     cost = [[inf] * (len(reference) + 1) for _ in range(len(path) + 1)]
     cost[0][0] = 0.0
     for i, c in enumerate(path, 1):
-        for j, dist in enumerate(to_reference, 1):
-            cost[i][j] = dist[c] + min(cost[i - 1][j], cost[i][j - 1], cost[i - 1][j - 1])
+        for j, r in enumerate(reference, 1):
+            cost[i][j] = dist[c, r] * step + min(cost[i - 1][j], cost[i][j - 1], cost[i - 1][j - 1])
     ndtw = math.exp(-cost[-1][-1] / (len(reference) * threshold))
-    return {"ndtw": ndtw, "sdtw": ndtw if to_reference[-1][path[-1]] <= threshold else 0.0}
+    return {"ndtw": ndtw, "sdtw": ndtw if dist[path[-1], reference[-1]] * step <= threshold else 0.0}
+
+
+def _pair_hops(grid: NavGrid, path: set[Cell], reference: set[Cell]) -> dict[tuple[Cell, Cell], int]:
+    """Grid moves between each (path cell, reference cell) pair that are joined, searched from the smaller set."""
+    if len(path) < len(reference):
+        return {(c, r): hops[r] for c in path for hops in (geodesic_hops(grid, (c,)),) for r in reference
+                if r in hops}
+    return {(c, r): hops[c] for r in reference for hops in (geodesic_hops(grid, (r,)),) for c in path if c in hops}
 
 
 def _dedupe(cells: Sequence[Cell]) -> list[Cell]:

@@ -182,14 +182,24 @@ class SceneSpec:
     def to_json(self) -> str:
         """The canonical JSON text: the same scene always gives the same bytes (a room's has no ``rooms`` or
         ``doorways``: the bytes version 1 always had; a door way without a door has no ``door``: the bytes
-        version 2 had)."""
-        data = dataclasses.asdict(self)
-        if not self.rooms and not self.doorways:
-            del data["rooms"], data["doorways"]
-        for door in data.get("doorways", ()):
-            if door["door"] is None:
-                del door["door"]
-        return json.dumps(data, sort_keys=True, indent=1)
+        version 2 had). Made once per SceneSpec and remembered (a house's takes about 0.1 s, and the simulator's
+        build cache and every episode's scene hash ask for it at each reset): a SceneSpec, ``materials``
+        included, is never changed in place; ``dataclasses.replace`` makes a changed one."""
+        text = self.__dict__.get("_json")
+        if text is None:
+            data = dataclasses.asdict(self)
+            if not self.rooms and not self.doorways:
+                del data["rooms"], data["doorways"]
+            for door in data.get("doorways", ()):
+                if door["door"] is None:
+                    del door["door"]
+            text = json.dumps(data, sort_keys=True, indent=1)
+            object.__setattr__(self, "_json", text)
+        return text
+
+    def __getstate__(self) -> dict:
+        """What pickling keeps: the fields, not the remembered JSON text (made again where it is needed)."""
+        return {k: v for k, v in self.__dict__.items() if k != "_json"}
 
     def hash(self) -> str:
         """SHA-256 of the canonical JSON, the scene's fingerprint in trajectory files."""

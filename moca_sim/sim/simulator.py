@@ -164,6 +164,8 @@ class Simulator:
         self._frames = True
         #: Compiled scenes by SceneSpec (its JSON), least recently used first (:meth:`_build`).
         self._builds: OrderedDict[str, BuiltScene] = OrderedDict()
+        #: The MjData each cached build settled to at its first reset (:meth:`_settle`), by the same keys.
+        self._settled: dict[str, mujoco.MjData] = {}
         # --- arm mode hook: the robot that carries out interactions (None in abstract mode) ---
         self._arm = None
         if self.config.interaction_mode == "arm":
@@ -191,7 +193,7 @@ class Simulator:
         The renderers are kept and moved to the new scene (a GL context is made once per simulator)."""
         self.built = None  # until the new scene stands, there is none to step in
         self._load(spec)
-        settle(self.built.model, self.data)
+        self._settle(spec)
         self.open_grid = open_nav_grid(spec)
         self._doors = tuple(d.object_id for d in doors(spec))
         self.states = StateTable(self.built)
@@ -242,8 +244,28 @@ class Simulator:
             pristine = build_scene(spec, extend=_add_agent_body, merge_static=self.config.merge_static)
         self._builds[key] = pristine
         while len(self._builds) > BUILD_CACHE:
-            self._builds.popitem(last=False)
+            self._settled.pop(self._builds.popitem(last=False)[0], None)
         return replace(pristine, model=copy.copy(pristine.model), _index={})
+
+    def _settle(self, spec: SceneSpec) -> None:
+        """Let the new scene's physics come to rest: the first reset of a cached build settles it
+        (:func:`~moca_sim.scene.settle.settle`) and keeps a copy of the MjData it came to rest in; a later reset of
+        the same SceneSpec copies it back (``mj_copyData``: the same bytes as settling again, which is a few
+        physics steps of the whole house, about 0.2 s). The whole MjData, not ``mj_getState``'s integration
+        state: MuJoCo's sleeping bodies (``tree_asleep``) are not in it, and a scene restored from that state
+        alone woke every body, so that its physics steps came out otherwise. A copy holds about 1 MB of memory
+        (the arena's unused pages are never touched)."""
+        model, data = self.built.model, self.data
+        key = spec.to_json() if self._arm is None else None
+        kept = self._settled.get(key)
+        if kept is not None:
+            mujoco.mj_copyData(data, model, kept)
+            return
+        settle(model, data)
+        if key in self._builds:
+            kept = mujoco.MjData(model)
+            mujoco.mj_copyData(kept, model, data)
+            self._settled[key] = kept
 
     def replace_spec(self, spec: SceneSpec) -> None:
         """Rebuild the world from a changed SceneSpec (slicing), keeping the state of everything kept.

@@ -339,3 +339,35 @@ def test_path_fidelity_refuses_empty_paths_and_cells_off_the_grid():
         path_fidelity([], DIRECT, GRID)
     with pytest.raises(ValueError, match="cannot reach"):
         path_fidelity([(0, 4)], DIRECT, GRID)   # the island
+
+
+def _fidelity_by_definition(path_cells, reference_cells, grid, threshold=3.0):
+    """nDTW and SDTW straight from the definition: a search from every reference cell (how path_fidelity ran)."""
+    dedupe = lambda cells: [c for k, c in enumerate(cells) if k == 0 or cells[k - 1] != c]  # noqa: E731
+    path, reference = dedupe([tuple(c) for c in path_cells]), dedupe([tuple(c) for c in reference_cells])
+    to_reference = [geodesic_distances(grid, r) for r in reference]
+    cost = [[math.inf] * (len(reference) + 1) for _ in range(len(path) + 1)]
+    cost[0][0] = 0.0
+    for i, c in enumerate(path, 1):
+        for j, dist in enumerate(to_reference, 1):
+            cost[i][j] = dist[c] + min(cost[i - 1][j], cost[i][j - 1], cost[i - 1][j - 1])
+    ndtw = math.exp(-cost[-1][-1] / (len(reference) * threshold))
+    return {"ndtw": ndtw, "sdtw": ndtw if to_reference[-1][path[-1]] <= threshold else 0.0}
+
+
+def test_path_fidelity_searches_from_the_smaller_side_and_gives_the_definitions_figures():
+    import random
+
+    rng = random.Random(0)
+    corridor = [c for c in GRID.cells if c != (0, 4)]
+    walks = [DIRECT, DETOUR, SHORT, OVERSHOOT_BACK, [(2, 2)] * 5, [(4, 4), (4, 3)]]
+    walks += [[rng.choice(corridor) for _ in range(rng.randint(1, 15))] for _ in range(30)]
+    for path in walks:
+        for reference in (DIRECT, SHORT, [(2, 2), (2, 1)], path):
+            for threshold in (0.5, 3.0):
+                assert path_fidelity(path, reference, GRID, threshold) == _fidelity_by_definition(
+                    path, reference, GRID, threshold)   # to the last bit, from either side
+    with pytest.raises(InvalidValueError, match=r"goal cell \(9, 9\) is not on the navigation grid"):
+        path_fidelity(DIRECT, [(9, 9)], GRID)
+    with pytest.raises(ValueError, match=r"path cell \(9, 9\) is not on the navigation grid"):
+        path_fidelity([(0, 0), (9, 9)], DIRECT, GRID)

@@ -44,3 +44,40 @@ def test_the_cache_keeps_the_last_scenes_only(monkeypatch):
         sim.reset(KITCHEN)
         sim.reset(BATHROOM)
         assert list(sim._builds) == [BATHROOM.to_json()]
+
+
+def _state(sim: Simulator) -> np.ndarray:
+    import mujoco
+
+    kind = mujoco.mjtState.mjSTATE_INTEGRATION
+    state = np.empty(mujoco.mj_stateSize(sim.built.model, kind))
+    mujoco.mj_getState(sim.built.model, sim.data, state, kind)
+    return state
+
+
+def test_a_second_reset_starts_from_the_data_the_first_settled_to_and_the_physics_runs_the_same(monkeypatch):
+    import mujoco
+
+    settles = []
+    real = simulator_module.settle
+    monkeypatch.setattr(simulator_module, "settle", lambda *a, **k: settles.append(1) or real(*a, **k))
+    with Simulator(SimConfig(width=32, height=32)) as sim:
+        sim.reset(KITCHEN, seed=3)
+        first = _state(sim)
+        sim.reset(BATHROOM)
+        sim.reset(KITCHEN, seed=3)
+        again = _state(sim)
+        assert len(settles) == 2   # the kitchen settled once
+        np.testing.assert_array_equal(again, first)
+        np.testing.assert_array_equal(sim.data.xpos, _fresh_after(0)[1])
+        mujoco.mj_step(sim.built.model, sim.data, nstep=50)
+        np.testing.assert_array_equal(sim.data.qpos, _fresh_after(50)[0])
+
+
+def _fresh_after(steps: int) -> tuple[np.ndarray, np.ndarray]:
+    import mujoco
+
+    with Simulator(SimConfig(width=32, height=32)) as fresh:
+        fresh.reset(KITCHEN, seed=3)
+        mujoco.mj_step(fresh.built.model, fresh.data, nstep=steps)
+        return fresh.data.qpos.copy(), fresh.data.xpos.copy()
