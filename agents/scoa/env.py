@@ -81,17 +81,19 @@ def confirmed_directions(env: gymnasium.Env, distances: dict) -> frozenset[str]:
 
 def optimal_view(env: gymnasium.Env, action: str) -> np.ndarray:
     """The frame the agent would see after the oracle's next optimal action ``action`` (a navigation action name;
-    ``Stop`` and any action leading off the grid: the current frame). The agent is put back where it stood."""
+    ``Stop`` and any action leading off the grid: the current frame). The agent is put back where it stood; the
+    two teleports render nothing (``without_frames``), only the one frame asked for is drawn."""
     sim = env.unwrapped.sim
     here = sim.pose
     after = here.after(action)
     if after == here or tuple(after.cell) not in sim.grid:
         return sim.rgb().copy()
-    try:
-        sim.teleport(after)
-        return sim.rgb().copy()
-    finally:
-        sim.teleport(here)
+    with sim.without_frames():
+        try:
+            sim.teleport(after)
+            return sim.rgb().copy()
+        finally:
+            sim.teleport(here)
 
 
 def actions_to_goal(env: gymnasium.Env) -> int:
