@@ -1,5 +1,5 @@
-"""SCoA frame-memory benchmark: seconds per episode step with the detector's questions remembered by frame
-(:class:`agents.scoa.candidates.ViewQuestions`, what training and evaluation use) against running the mask
+"""SCoA frame-memory benchmark: seconds per episode step with what the detector reads in a frame remembered by
+frame (:class:`agents.scoa.candidates.DetectorViews`, what training and evaluation use) against running the mask
 generator on every frame (the baseline, ``capacity=0``, measured in the same run).
 
 Both walk the same episodes (``--episodes`` of ``--split``, seed 0) greedily with self-answers and the learned
@@ -27,14 +27,14 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from agents.scoa.agent import evaluate_episode, load_scoa, trained_env  # noqa: E402
 from agents.scoa.baselines import Gate  # noqa: E402
-from agents.scoa.candidates import ViewQuestions, build_detector  # noqa: E402
+from agents.scoa.candidates import DetectorViews, build_detector  # noqa: E402
 from agents.scoa.config import CPU  # noqa: E402
 from agents.scoa.episode import EpisodeMode  # noqa: E402
 from agents.scoa.policy import ScoaPolicy  # noqa: E402
 from moca_sim.data.splits import SPLITS  # noqa: E402
 
 
-def _walks(env, policy, views: ViewQuestions, episodes: int) -> tuple[list, float, int]:
+def _walks(env, policy, views: DetectorViews, episodes: int) -> tuple[list, float, int]:
     mode = EpisodeMode(gate=Gate("learned", seed=0))
     start = time.perf_counter()
     traces = [evaluate_episode(env, policy, views, 0, k, mode).trace_dicts() for k in range(episodes)]
@@ -54,17 +54,19 @@ def main(argv: list[str] | None = None) -> None:
     torch.set_num_threads(args.threads)
     if args.checkpoint:
         policy, views, ckpt = load_scoa(args.checkpoint)
-        detector, min_pixels, env_config = views.detector, views.min_pixels, trained_env(ckpt)
+        detector, min_pixels, patches, env_config = views.detector, views.min_pixels, views.patches, trained_env(ckpt)
     else:
         detector, min_pixels, env_config = build_detector(CPU.detector), CPU.detector.min_pixels, CPU.env
+        patches = CPU.sizes.patches
         torch.manual_seed(CPU.seed)
     env = env_config.with_split(args.split).make()
     try:
         if not args.checkpoint:
-            policy = ScoaPolicy(CPU.sizes.for_env(env)).eval()
+            policy = ScoaPolicy(CPU.sizes.for_env(env, DetectorViews(detector).channels)).eval()
         env.reset(seed=0)  # the houses' first build outside the timing
-        remembered = ViewQuestions(detector, min_pixels)
-        base, base_s, steps = _walks(env, policy, ViewQuestions(detector, min_pixels, capacity=0), args.episodes)
+        remembered = DetectorViews(detector, min_pixels, patches)
+        base, base_s, steps = _walks(env, policy, DetectorViews(detector, min_pixels, patches, capacity=0),
+                                     args.episodes)
         cached, cached_s, _ = _walks(env, policy, remembered, args.episodes)
     finally:
         env.close()

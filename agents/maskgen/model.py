@@ -122,8 +122,10 @@ class MaskGenerator(nn.Module):
         """Class and boundary logits together, [B, n_classes + 1, input_size/2, input_size/2]: the network's own
         output, at stride 2 (training samples it at points rather than upsampling all of it, see
         :mod:`agents.maskgen.loss`)."""
-        image = self._normalise(frames)
-        features = self.backbone.forward_features(image)
+        return self._decode(self.backbone.forward_features(self._normalise(frames)))
+
+    def _decode(self, features: dict[str, torch.Tensor]) -> torch.Tensor:
+        """:meth:`logits` from the backbone's stage outputs."""
         x = self.lateral[STAGES[-1]](features[STAGES[-1]])
         for stage in reversed(STAGES[:-1]):
             lateral = self.lateral[stage](features[stage])
@@ -144,17 +146,36 @@ class MaskGenerator(nn.Module):
                            boundary_threshold: float = 0.5) -> list[tuple[list[Detection], np.ndarray]]:
         """Each frame's detections (as :meth:`predict`) and its class probabilities [C, H, W] (float32),
         from one forward pass: what :func:`peak_region` needs when a class has no detection."""
-        frames = torch.as_tensor(frames)
-        if frames.ndim == 3 and frames.shape[-1] == 3:
-            frames = frames.permute(2, 0, 1)[None]
-        if frames.ndim != 4 or frames.shape[1] != 3:
-            raise InvalidValueError(f"frames must be [B, 3, H, W] or [H, W, 3], got shape {tuple(frames.shape)}")
+        frames = _as_batch(frames)
         with evaluating(self):
             class_logits, boundary_logits = self(frames)
         return [
             (decode_detections(c, b, min_pixels, boundary_threshold), c.float().softmax(0).cpu().numpy())
             for c, b in zip(class_logits, boundary_logits, strict=True)
         ]
+
+    def predict_with_features(self, frames, min_pixels: int = MIN_PIXELS, boundary_threshold: float = 0.5
+                              ) -> tuple[list[list[Detection]], torch.Tensor]:
+        """Each frame's detections (as :meth:`predict`) and the backbone's last stage (as :meth:`encode`), from
+        one pass of the backbone: a frozen encoder that detects as well (SCoA's view features)."""
+        frames = _as_batch(frames)
+        with evaluating(self):
+            features = self.backbone.forward_features(self._normalise(frames))
+            logits = F.interpolate(self._decode(features), size=frames.shape[-2:], mode="bilinear",
+                                   align_corners=False)
+        detections = [decode_detections(c, b, min_pixels, boundary_threshold)
+                      for c, b in zip(logits[:, :-1], logits[:, -1:], strict=True)]
+        return detections, features[STAGES[-1]]
+
+
+def _as_batch(frames) -> torch.Tensor:
+    """Frames as a [B, 3, H, W] tensor: given so, or one [H, W, 3] frame (numpy or torch)."""
+    frames = torch.as_tensor(frames)
+    if frames.ndim == 3 and frames.shape[-1] == 3:
+        frames = frames.permute(2, 0, 1)[None]
+    if frames.ndim != 4 or frames.shape[1] != 3:
+        raise InvalidValueError(f"frames must be [B, 3, H, W] or [H, W, 3], got shape {tuple(frames.shape)}")
+    return frames
 
 
 @contextmanager

@@ -13,7 +13,7 @@ from pathlib import Path
 
 from agents import runs
 from agents.nav.env import EnvConfig
-from agents.scoa.candidates import ViewQuestions, detector_from_state
+from agents.scoa.candidates import DetectorViews, detector_from_state
 from agents.scoa.config import config_from_dict
 from agents.scoa.episode import EpisodeMode, EpisodeResult, run_episode
 from agents.scoa.policy import ScoaPolicy, ScoaPolicyConfig
@@ -23,13 +23,14 @@ KIND = "scoa"
 
 
 def load_scoa(path: str | Path):
-    """The policy (eval mode), its detector's questions about a frame (:class:`ViewQuestions` of the embedded
-    detector at the trained ``min_pixels``) and the checkpoint of a ``scoa`` checkpoint; another kind of checkpoint
-    is an error naming both."""
+    """The policy (eval mode), what its detector reads in a frame (:class:`DetectorViews` of the embedded
+    detector at the trained ``min_pixels`` and patch grid) and the checkpoint of a ``scoa`` checkpoint; another
+    kind of checkpoint is an error naming both."""
     ckpt = runs.read_checkpoint(path, KIND)
     policy = ScoaPolicy(ScoaPolicyConfig(**ckpt["policy"]))
     policy.load_state_dict(ckpt["model"])
-    views = ViewQuestions(detector_from_state(ckpt["detector"]), ckpt["config"]["detector"]["min_pixels"])
+    views = DetectorViews(detector_from_state(ckpt["detector"]), ckpt["config"]["detector"]["min_pixels"],
+                          tuple(ckpt["policy"]["patches"]))
     return policy.eval(), views, ckpt
 
 
@@ -47,7 +48,7 @@ def summarize(scores: list[dict]) -> dict:
     return summary
 
 
-def evaluate_episode(env, policy: ScoaPolicy, views: ViewQuestions, seed: int, index: int,
+def evaluate_episode(env, policy: ScoaPolicy, views: DetectorViews, seed: int, index: int,
                      mode: EpisodeMode) -> EpisodeResult:
     """Episode ``index`` of ``seed`` run greedily in ``mode`` (which must not learn)."""
     was = policy.training
@@ -58,7 +59,7 @@ def evaluate_episode(env, policy: ScoaPolicy, views: ViewQuestions, seed: int, i
         policy.train(was)
 
 
-def evaluate_policy(policy: ScoaPolicy, views: ViewQuestions, env_config: EnvConfig, episodes: int, seed: int,
+def evaluate_policy(policy: ScoaPolicy, views: DetectorViews, env_config: EnvConfig, episodes: int, seed: int,
                     mode: EpisodeMode) -> tuple[list[dict], dict]:
     """Every episode's metrics and their :func:`summarize` on episodes ``0..episodes-1`` of ``seed``."""
     env = env_config.make()

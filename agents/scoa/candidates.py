@@ -8,9 +8,11 @@ direction of :data:`moca_sim.dialog.DIRECTIONS` (the questions ``MocaSim/VDN-v0`
 that there is always something to ask. A (class, direction) pair is asked once; the first ``limit`` candidates
 are kept, the target's first, then the detections best score first.
 
-:class:`ViewQuestions` remembers a frame's questions by the frame's bytes: the houses stand still while the agent
-walks, so a pose seen again (turning in place, a revisited cell, the next episode in the same house) renders the
-same frame, and the mask generator, the larger share of a SCoA step's time, runs once per distinct frame.
+:class:`DetectorViews` reads each frame once: the questions and, from the same pass of the detector's backbone, the
+view features SCoA's policy attends over (its frozen, pretrained encoder, as the paper's ResNet-152 features
+are). It remembers a frame's view by the frame's bytes: the houses stand still while the agent walks, so a pose
+seen again (turning in place, a revisited cell, the next episode in the same house) renders the same frame, and
+the mask generator, the larger share of a SCoA step's time, runs once per distinct frame.
 """
 
 from __future__ import annotations
@@ -109,44 +111,63 @@ def side_of(mask: np.ndarray) -> str:
     return SIDES[min(2, int(3 * cols.mean() / mask.shape[1]))]
 
 
-def view_questions(detector: MaskGenerator, rgb: np.ndarray, min_pixels: int = 4) -> list[tuple[Question, float]]:
-    """The detector's questions about one frame (H×W×3 uint8): a yes/no question per detected (class, side),
-    with the best detection's score, best first."""
+def detected_questions(detections) -> list[tuple[Question, float]]:
+    """The questions of one frame's detections: a yes/no question per detected (class, side), with the best
+    detection's score, best first."""
     found: dict[tuple[str, str], float] = {}
-    for det in detector.predict(rgb, min_pixels=min_pixels)[0]:
+    for det in detections:
         key = (det.class_name, side_of(det.mask))
         found[key] = max(found.get(key, 0.0), det.score)
     ranked = sorted(found.items(), key=lambda kv: (-kv[1], kv[0]))
     return [(Question("yes_no", cls, side), score) for (cls, side), score in ranked]
 
 
-class ViewQuestions:
-    """:func:`view_questions` of a frozen ``detector`` at ``min_pixels``, remembered for the last ``capacity``
-    distinct frames (keyed by a digest of the frame's bytes and shape: the same frame, the same questions, as the
+@dataclass(frozen=True)
+class View:
+    """What the detector reads in one frame: its questions (:func:`detected_questions`) and its backbone's last
+    stage pooled to the policy's patch grid, ``features`` (P, C): SCoA's view features, as the paper's are a
+    pretrained network's."""
+
+    questions: tuple[tuple[Question, float], ...]
+    features: torch.Tensor
+
+
+class DetectorViews:
+    """:class:`View` of each frame from a frozen ``detector`` (one backbone pass gives both), detections under
+    ``min_pixels`` dropped, features pooled to ``patches`` (rows, columns), remembered for the last ``capacity``
+    distinct frames (keyed by a digest of the frame's bytes and shape: the same frame, the same view, as the
     detector is deterministic in eval mode). ``hits`` and ``misses`` count the look-ups."""
 
-    def __init__(self, detector: MaskGenerator, min_pixels: int = 4, capacity: int = 200_000):
+    def __init__(self, detector: MaskGenerator, min_pixels: int = 4, patches: tuple[int, int] = (2, 3),
+                 capacity: int = 100_000):
         if isinstance(capacity, bool) or not isinstance(capacity, int) or capacity < 0:
             raise InvalidValueError(f"the frame cache's capacity must be an integer >= 0, got {capacity!r}")
-        self.detector, self.min_pixels, self.capacity = detector, min_pixels, capacity
-        self._seen: OrderedDict[bytes, list[tuple[Question, float]]] = OrderedDict()
+        self.detector, self.min_pixels, self.patches, self.capacity = detector, min_pixels, tuple(patches), capacity
+        self._seen: OrderedDict[bytes, View] = OrderedDict()
         self.hits = self.misses = 0
 
-    def __call__(self, rgb: np.ndarray) -> list[tuple[Question, float]]:
+    @property
+    def channels(self) -> int:
+        """The feature size C of a patch (the backbone's last stage)."""
+        return int(self.detector.backbone.channels["C5"])
+
+    def __call__(self, rgb: np.ndarray) -> View:
         frame = np.ascontiguousarray(rgb)
         key = hashlib.blake2b(frame.data, digest_size=16, person=repr(frame.shape).encode()[:16]).digest()
         found = self._seen.get(key)
         if found is not None:
             self.hits += 1
             self._seen.move_to_end(key)
-            return list(found)
+            return found
         self.misses += 1
-        found = view_questions(self.detector, frame, self.min_pixels)
+        detections, last = self.detector.predict_with_features(frame, min_pixels=self.min_pixels)
+        pooled = torch.nn.functional.adaptive_avg_pool2d(last, self.patches)[0].flatten(1).T.contiguous()
+        found = View(tuple(detected_questions(detections[0])), pooled)
         if self.capacity:
             self._seen[key] = found
             if len(self._seen) > self.capacity:
                 self._seen.popitem(last=False)
-        return list(found)
+        return found
 
 
 def candidates(target_class: str | None, seen: list[tuple[Question, float]], limit: int) -> list[Candidate]:

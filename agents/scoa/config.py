@@ -24,25 +24,27 @@ SCOA_ENV = EnvConfig(rooms=4, instruction_style="goal")
 
 @dataclass(frozen=True)
 class ScoaSizes:
-    """The network's sizes (:class:`~agents.scoa.policy.ScoaPolicyConfig` less what the environment fixes)."""
+    """The network's sizes (:class:`~agents.scoa.policy.ScoaPolicyConfig` less what the environment and the
+    detector fix)."""
 
     word_dim: int = 32
     hidden: int = 64
     frame_dim: int = 64
     question_dim: int = 64
-    channels: tuple[int, int, int] = (16, 32, 32)
     patches: tuple[int, int] = (2, 3)
     action_dim: int = 16
     candidates: int = 12
     tau: float = 1.0
 
-    def for_env(self, env: gymnasium.Env) -> ScoaPolicyConfig:
-        """The full policy config for ``env``: its vocabulary, the moves and ``Stop``, the self-answers' words."""
+    def for_env(self, env: gymnasium.Env, feature_channels: int) -> ScoaPolicyConfig:
+        """The full policy config for ``env`` and a detector of ``feature_channels`` (its backbone's last stage): the
+        environment's vocabulary, the moves and ``Stop``, the self-answers' words."""
         from moca_sim.envs.vdn import MOVES
 
         vocab = env.unwrapped.vocab
         return ScoaPolicyConfig(vocab_size=len(vocab), n_actions=len(MOVES), yes_ids=tuple(vocab.encode(tokenize(YES))),
-                                no_ids=tuple(vocab.encode(tokenize(NO))), **dataclasses.asdict(self))
+                                no_ids=tuple(vocab.encode(tokenize(NO))), feature_channels=int(feature_channels),
+                                **dataclasses.asdict(self))
 
 
 def _number(what: str, value: object, low: float, high: float) -> float:
@@ -140,13 +142,13 @@ class ScoaConfig:
 #: Sized for a 2-core CPU: 64×64 frames of 4-room houses, 1,500 updates of 2 episodes (600 of imitation first), the mask
 #: generator of ``moca-sim train maskgen`` as detector (the committed reference checkpoint), validated every 50.
 CPU = ScoaConfig(valid_every=50)
-#: Nearer the paper's sizes (d_l 512, a larger CNN, N = 36 candidates), meant for a GPU.
-PAPER = ScoaConfig(sizes=ScoaSizes(word_dim=300, hidden=512, frame_dim=512, question_dim=512, channels=(32, 64, 128),
+#: Nearer the paper's sizes (d_l 512, N = 36 candidates), meant for a GPU.
+PAPER = ScoaConfig(sizes=ScoaSizes(word_dim=300, hidden=512, frame_dim=512, question_dim=512,
                                    patches=(3, 6), action_dim=32, candidates=36),
                    env=dataclasses.replace(SCOA_ENV, size=128, max_steps=100), updates=20000, il_updates=2000,
                    batch_episodes=8, lr=1e-4, valid_every=500, valid_episodes=100, save_every=100)
 #: A few updates in one kitchen at 40×40 with an untrained, seeded detector (the tests).
-TINY = ScoaConfig(sizes=ScoaSizes(word_dim=8, hidden=16, frame_dim=16, question_dim=16, channels=(4, 8, 8),
+TINY = ScoaConfig(sizes=ScoaSizes(word_dim=8, hidden=16, frame_dim=16, question_dim=16,
                                   action_dim=4, candidates=6),
                   env=EnvConfig(room_types=("Kitchen",), scene_seeds=(0, 1), size=40, max_steps=12,
                                 instruction_style="goal"),

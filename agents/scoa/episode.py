@@ -25,7 +25,7 @@ import torch
 
 from agents.nav.env import teacher_action
 from agents.scoa.baselines import Gate
-from agents.scoa.candidates import ViewQuestions, candidates, encode_texts
+from agents.scoa.candidates import DetectorViews, candidates, encode_texts
 from agents.scoa.env import (
     OracleLink,
     actions_to_goal,
@@ -112,11 +112,11 @@ class EpisodeResult:
         return [asdict(s) for s in self.trace]
 
 
-def run_episode(env: gymnasium.Env, policy: ScoaPolicy, views: ViewQuestions, seed: int, index: int,
+def run_episode(env: gymnasium.Env, policy: ScoaPolicy, views: DetectorViews, seed: int, index: int,
                 mode: EpisodeMode, noise: torch.Generator | None = None, epsilon: float = 0.5,
                 rewards: Rewards = Rewards()) -> EpisodeResult:
-    """Run episode ``index`` of ``seed`` (see the module doc), the candidates from ``views`` (the detector's
-    questions about each frame); ``noise`` draws the Gumbel noise and the sampled
+    """Run episode ``index`` of ``seed`` (see the module doc), the view features and the candidates from ``views``
+    (what the detector reads in each frame); ``noise`` draws the Gumbel noise and the sampled
     actions (None: no noise, and sampling is refused)."""
     from moca_sim.envs.vdn import MOVES
 
@@ -140,10 +140,10 @@ def run_episode(env: gymnasium.Env, policy: ScoaPolicy, views: ViewQuestions, se
         prev = torch.tensor([policy.start])
         done = terminated = False
         while not done:
-            rgb = obs["rgb"]
+            view = views(obs["rgb"])
             teacher = teacher_action(env) if (mode.learn or mode.actions == "teacher") else None
-            x = policy.patches(torch.as_tensor(rgb)[None])
-            cands = candidates(target, views(rgb), n_slots)
+            x = policy.patches(view.features[None])
+            cands = candidates(target, list(view.questions), n_slots)
             gate_logits = policy.weta(state[0])
             with torch.no_grad():
                 plain_probs = policy.advance(state, x, prev)[0].softmax(-1)
@@ -173,7 +173,7 @@ def run_episode(env: gymnasium.Env, policy: ScoaPolicy, views: ViewQuestions, se
                     question = cands[i].question.text
                 step |= {"alpha_q": alpha_q, "valid": valid_t, "ask": ask}
                 if mode.learn:
-                    x_opt = policy.patches(torch.as_tensor(optimal_view(env, MOVES[teacher]))[None])
+                    x_opt = policy.patches(views(optimal_view(env, MOVES[teacher])).features[None])
                     step["alpha_a"] = policy.wata.answer_scores(d, valid_t, x_opt)
                     good = confirmed_directions(env, distances)
                     confirmed = np.zeros(n_slots, bool)
@@ -203,7 +203,7 @@ def run_episode(env: gymnasium.Env, policy: ScoaPolicy, views: ViewQuestions, se
             trace.append(StepTrace(action, float(gate_logits.detach().softmax(-1)[0, ASK]), asked, question,
                                    answer if asked else None, self_answered, yes_p, len(cands)))
             prev = torch.tensor([action])
-        last_value = policy.advance(state, policy.patches(torch.as_tensor(obs["rgb"])[None]), prev)[1][0].detach() \
+        last_value = policy.advance(state, policy.patches(views(obs["rgb"]).features[None]), prev)[1][0].detach() \
             if mode.learn and not terminated else None
     metrics = walk_metrics(env, asked_at)
     decisions = len(trace)

@@ -3,9 +3,10 @@ update (eq. 7), the attention–LSTM and the action head (eq. 8), and the critic
 
 One navigation step from the state ``(h, c)`` of the previous one (``h_0`` is the target feature, as in the paper):
 
-1. the frame's ``P`` patch features ``X_t`` (a small CNN pooled to a ``patches`` grid, plus a learned position
-   embedding per patch; trained here from scratch, as :mod:`agents.nav.policy`'s), the candidates' question
-   features ``D_t`` (:class:`~agents.scoa.wata.TextEncoder`);
+1. the frame's ``P`` patch features ``X_t``: the detector's backbone features pooled to a ``patches`` grid
+   (:class:`~agents.scoa.candidates.DetectorViews`: a frozen encoder pretrained on this world's frames, as the
+   paper's are a pretrained ResNet-152's), projected to ``d_f``, plus a learned position embedding per patch;
+   the candidates' question features ``D_t`` (:class:`~agents.scoa.wata.TextEncoder`);
 2. WeTA's gate logits on ``h`` (eq. 1) and WaTA's question scores ``α^Q`` (eq. 4), the best question ``i``;
 3. eq. 7: ``h ← h + b_{t,0} · [d_i; s_i] W^d``, ``s_i`` the answer embedding: ``s(Yes.)`` or ``s(No.)`` through
    the question encoder as the oracle confirms the question or not, or the self-answer, their mixture by the
@@ -36,10 +37,11 @@ YES, NO = "Yes.", "No."
 @dataclass(frozen=True)
 class ScoaPolicyConfig:
     """The network's sizes: ``vocab_size`` (the environment's), ``n_actions`` (moves and ``Stop``), word embedding
-    ``d_w``, state ``d_i`` (``hidden``), patch feature ``d_f``, question feature ``d_l``, CNN ``channels``, the
-    ``patches`` grid (rows, columns), the previous-action embedding, the candidate slots ``candidates`` (N) and
-    the Gumbel-softmax temperature ``tau``; ``yes_ids`` and ``no_ids`` are the token ids of :data:`YES` and :data:`NO`
-    in the environment's vocabulary (the self-answer's ends: :func:`agents.scoa.config.policy_config`)."""
+    ``d_w``, state ``d_i`` (``hidden``), patch feature ``d_f``, question feature ``d_l``, the view features' size
+    ``feature_channels`` (the detector backbone's), the ``patches`` grid (rows, columns), the previous-action
+    embedding, the candidate slots ``candidates`` (N) and the Gumbel-softmax temperature ``tau``; ``yes_ids`` and
+    ``no_ids`` are the token ids of :data:`YES` and :data:`NO` in the environment's vocabulary (the self-answer's
+    ends: :func:`agents.scoa.config.policy_config`)."""
 
     vocab_size: int = 512
     n_actions: int = 6
@@ -47,7 +49,7 @@ class ScoaPolicyConfig:
     hidden: int = 64
     frame_dim: int = 64
     question_dim: int = 64
-    channels: tuple[int, int, int] = (16, 32, 32)
+    feature_channels: int = 256
     patches: tuple[int, int] = (2, 3)
     action_dim: int = 16
     candidates: int = 12
@@ -56,12 +58,11 @@ class ScoaPolicyConfig:
     no_ids: tuple[int, ...] = ()
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "channels", tuple(int(c) for c in self.channels))
         object.__setattr__(self, "patches", tuple(int(c) for c in self.patches))
         object.__setattr__(self, "yes_ids", tuple(int(i) for i in self.yes_ids))
         object.__setattr__(self, "no_ids", tuple(int(i) for i in self.no_ids))
-        for name in ("vocab_size", "n_actions", "word_dim", "hidden", "frame_dim", "question_dim", "action_dim",
-                     "candidates"):
+        for name in ("vocab_size", "n_actions", "word_dim", "hidden", "frame_dim", "question_dim", "feature_channels",
+                     "action_dim", "candidates"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise InvalidValueError(f"SCoA policy {name} must be an integer >= 1, got {value!r}")
@@ -69,7 +70,7 @@ class ScoaPolicyConfig:
             raise InvalidValueError(f"SCoA policy tau must be > 0, got {self.tau!r}")
 
     def to_dict(self) -> dict:
-        return asdict(self) | {k: list(getattr(self, k)) for k in ("channels", "patches", "yes_ids", "no_ids")}
+        return asdict(self) | {k: list(getattr(self, k)) for k in ("patches", "yes_ids", "no_ids")}
 
 
 class ScoaPolicy(nn.Module):
@@ -78,15 +79,8 @@ class ScoaPolicy(nn.Module):
     def __init__(self, config: ScoaPolicyConfig):
         super().__init__()
         self.config = c = config
-        c1, c2, c3 = c.channels
         rows, cols = c.patches
-        self.cnn = nn.Sequential(
-            nn.Conv2d(3, c1, 5, stride=2, padding=2), nn.ReLU(),
-            nn.Conv2d(c1, c2, 3, stride=2, padding=1), nn.ReLU(),
-            nn.Conv2d(c2, c3, 3, stride=2, padding=1), nn.ReLU(),
-            nn.AdaptiveAvgPool2d((rows, cols)),
-        )
-        self.patch = nn.Linear(c3, c.frame_dim)
+        self.patch = nn.Linear(c.feature_channels, c.frame_dim)
         self.position = nn.Parameter(torch.zeros(rows * cols, c.frame_dim))
         self.embed = nn.Embedding(c.vocab_size, c.word_dim, padding_idx=0)
         self.text = TextEncoder(self.embed, c.question_dim)
@@ -125,10 +119,12 @@ class ScoaPolicy(nn.Module):
         h = torch.tanh(self.target_state(target))
         return h, torch.zeros_like(h)
 
-    def patches(self, rgb: torch.Tensor) -> torch.Tensor:
-        """Patch features ``X_t`` (B, P, d_f) of frames (B, H, W, 3) uint8."""
-        maps = self.cnn(rgb.float().permute(0, 3, 1, 2) / 255.0)
-        return torch.relu(self.patch(maps.flatten(2).transpose(1, 2))) + self.position
+    def patches(self, features: torch.Tensor) -> torch.Tensor:
+        """Patch features ``X_t`` (B, P, d_f) of the views' detector features (B, P, feature_channels)."""
+        if features.shape[1:] != self.position.shape[:1] + (self.config.feature_channels,):
+            raise InvalidValueError(f"view features must be (B, {self.position.shape[0]}, "
+                                    f"{self.config.feature_channels}), got {tuple(features.shape)}")
+        return torch.relu(self.patch(features)) + self.position
 
     def questions(self, ids: torch.Tensor) -> torch.Tensor:
         """Question (or answer) features (B, N, d_l) of token ids (B, N, L); an all-pad row encodes to something

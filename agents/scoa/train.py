@@ -33,7 +33,7 @@ import torch.nn.functional as F
 
 from agents import runs
 from agents.nav.config import check_resumable, named
-from agents.scoa.candidates import ViewQuestions, build_detector, detector_from_state, detector_state
+from agents.scoa.candidates import DetectorViews, build_detector, detector_from_state, detector_state
 from agents.scoa.config import CONFIGS, FREE, ScoaConfig
 from agents.scoa.episode import EpisodeMode, EpisodeResult, Rewards, run_episode
 from agents.scoa.policy import ScoaPolicy, ScoaPolicyConfig
@@ -142,7 +142,7 @@ def episode_losses(result: EpisodeResult, config: ScoaConfig, rl: bool, learned_
     return out
 
 
-def validate(policy: ScoaPolicy, views: ViewQuestions, config: ScoaConfig) -> dict:
+def validate(policy: ScoaPolicy, views: DetectorViews, config: ScoaConfig) -> dict:
     """The greedy policy's oracle-free summary (self-answers) on ``valid_episodes`` episodes of ``valid_split``."""
     from agents.scoa.agent import evaluate_policy
 
@@ -165,10 +165,10 @@ def train_scoa(out_dir: str | Path, config: ScoaConfig | str = "cpu", resume: bo
     if previous:
         check_resumable(previous["config"], config, FREE, ckpt_path)
     detector = detector_from_state(previous["detector"]) if previous else build_detector(config.detector)
-    views = ViewQuestions(detector, config.detector.min_pixels)
+    views = DetectorViews(detector, config.detector.min_pixels, config.sizes.patches)
     torch.manual_seed(config.seed)
     env = config.env.make()
-    policy_config = config.sizes.for_env(env)
+    policy_config = config.sizes.for_env(env, views.channels)
     policy = ScoaPolicy(policy_config)
     optimizer = torch.optim.Adam(policy.parameters(), lr=config.lr)
     state = {"step": 0, "episodes": 0, "seconds": 0.0, "last": {}}

@@ -10,7 +10,7 @@ import torch
 import torch.nn.functional as F
 
 from agents.scoa.baselines import Gate
-from agents.scoa.candidates import Candidate, ViewQuestions, candidates, encode_texts, side_of, view_questions
+from agents.scoa.candidates import Candidate, DetectorViews, candidates, detected_questions, encode_texts, side_of
 from agents.scoa.config import TINY, ScoaConfig
 from agents.scoa.episode import EpisodeMode
 from agents.scoa.policy import ScoaPolicy, ScoaPolicyConfig
@@ -21,7 +21,7 @@ from moca_sim.dialog.questions import Question
 from moca_sim.envs.vdn import navigation_vocab
 from moca_sim.errors import InvalidValueError, UnknownNameError
 
-CONFIG = ScoaPolicyConfig(vocab_size=50, word_dim=8, hidden=16, frame_dim=12, question_dim=10, channels=(4, 4, 4),
+CONFIG = ScoaPolicyConfig(vocab_size=50, word_dim=8, hidden=16, frame_dim=12, question_dim=10, feature_channels=4,
                           action_dim=4, candidates=5, yes_ids=(7, 3), no_ids=(8, 3))
 
 
@@ -118,8 +118,10 @@ def test_the_policy_step_shapes_and_the_question_update():
     assert torch.allclose(t, policy.embed(torch.tensor([5, 6])).mean(0, keepdim=True))
     h, c = policy.initial_state(t)
     assert h.shape == (1, 16) and torch.all(c == 0)
-    x = policy.patches(torch.randint(0, 255, (1, 40, 40, 3), dtype=torch.uint8))
+    x = policy.patches(torch.rand(1, 6, 4))  # six patches of the detector's 4-channel features
     assert x.shape == (1, 6, 12)
+    with pytest.raises(InvalidValueError, match=r"view features must be \(B, 6, 4\), got \(1, 6, 5\)"):
+        policy.patches(torch.rand(1, 6, 5))
     d = policy.questions(torch.randint(1, 50, (1, 5, 7)))
     assert d.shape == (1, 5, 10)
     s = policy.self_answer(torch.tensor([0.2]), 5)  # the uniform score over 5: p = 1/2
@@ -166,30 +168,40 @@ def test_candidates_put_the_targets_four_first_and_ask_each_class_and_side_once(
 
 
 class _CountingDetector:
-    """A stand-in mask generator: one detection whose class and side follow the frame's content, and a count of
-    the frames it was run on."""
+    """A stand-in mask generator: one detection whose class and side follow the frame's content, backbone
+    features that do too, and a count of the frames it was run on."""
+
+    backbone = type("Backbone", (), {"channels": {"C5": 2}})()
 
     def __init__(self):
         self.runs = 0
 
-    def predict(self, rgb, min_pixels=4):
+    def predict_with_features(self, rgb, min_pixels=4):
         from types import SimpleNamespace
 
         self.runs += 1
         mask = np.zeros(rgb.shape[:2], bool)
         mask[:, int(rgb[0, 0, 0]) % rgb.shape[1]] = True
         name = ("Mug", "Apple")[int(rgb.mean()) % 2]
-        return [[SimpleNamespace(class_name=name, mask=mask, score=float(rgb[0, 0, 1]) / 255)]]
+        features = torch.as_tensor(rgb[:4, :6, :2], dtype=torch.float32).permute(2, 0, 1)[None]
+        return [[SimpleNamespace(class_name=name, mask=mask, score=float(rgb[0, 0, 1]) / 255)]], features
 
 
-def test_view_questions_run_the_detector_once_per_distinct_frame_and_answer_as_it_does():
+def _read(rgb):
+    detections, features = _CountingDetector().predict_with_features(rgb)
+    return tuple(detected_questions(detections[0])), F.adaptive_avg_pool2d(features, (2, 3))[0].flatten(1).T
+
+
+def test_detector_views_run_the_detector_once_per_distinct_frame_and_read_as_it_does():
     rng = np.random.default_rng(0)
     a, b, c = (rng.integers(0, 256, (12, 30, 3), dtype=np.uint8) for _ in range(3))
     detector = _CountingDetector()
-    views = ViewQuestions(detector, min_pixels=4, capacity=2)
-    assert views(a) == view_questions(_CountingDetector(), a) and detector.runs == 1
-    assert views(a.copy()) == views(a) and detector.runs == 1 and views.hits == 2  # the same bytes: remembered
-    assert views(b) == view_questions(_CountingDetector(), b) and detector.runs == 2
+    views = DetectorViews(detector, min_pixels=4, patches=(2, 3), capacity=2)
+    view = views(a)
+    questions, features = _read(a)
+    assert view.questions == questions and torch.equal(view.features, features) and view.features.shape == (6, 2)
+    assert views(a.copy()) is views(a) and detector.runs == 1 and views.hits == 2  # the same bytes: remembered
+    assert views(b).questions == _read(b)[0] and detector.runs == 2 and views.channels == 2
     views(c)  # a third distinct frame: the least recently seen (a) is forgotten
     assert detector.runs == 3 and views.misses == 3
     views(b)
@@ -197,7 +209,7 @@ def test_view_questions_run_the_detector_once_per_distinct_frame_and_answer_as_i
     assert detector.runs == 4 and views.hits == 3
     assert views(a.reshape(30, 12, 3)) is not None and detector.runs == 5  # the same bytes in another shape
     with pytest.raises(InvalidValueError, match="capacity must be an integer >= 0"):
-        ViewQuestions(detector, capacity=-1)
+        DetectorViews(detector, capacity=-1)
 
 
 # --- gates -------------------------------------------------------------------------------------------
