@@ -81,19 +81,13 @@ def confirmed_directions(env: gymnasium.Env, distances: dict) -> frozenset[str]:
 
 def optimal_view(env: gymnasium.Env, action: str) -> np.ndarray:
     """The frame the agent would see after the oracle's next optimal action ``action`` (a navigation action name;
-    ``Stop`` and any action leading off the grid: the current frame). The agent is put back where it stood; the
-    two teleports render nothing (``without_frames``), only the one frame asked for is drawn."""
-    sim = env.unwrapped.sim
-    here = sim.pose
-    after = here.after(action)
-    if after == here or tuple(after.cell) not in sim.grid:
-        return sim.rgb().copy()
-    with sim.without_frames():
-        try:
-            sim.teleport(after)
-            return sim.rgb().copy()
-        finally:
-            sim.teleport(here)
+    ``Stop`` and any action leading off the grid: the current frame), from the environment's frames by pose
+    (``VdnEnv.frame_at``: drawn only if that pose has not been seen); the agent stays where it stands."""
+    base = env.unwrapped
+    after = base.sim.pose.after(action)
+    if tuple(after.cell) not in base.sim.grid:
+        return base.frame_at().copy()
+    return base.frame_at(after).copy()
 
 
 def actions_to_goal(env: gymnasium.Env) -> int:

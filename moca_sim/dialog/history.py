@@ -87,20 +87,21 @@ def dialog_start(sim: Simulator, episode: NavigationEpisode, seed: int, turns: i
     before = sim.pose
     mentions = {hint_id}
     history = []
-    try:
-        for k in [0, *later]:
-            sim.teleport(poses[k])
-            kind = HISTORY_QUESTIONS[int(rng.integers(len(HISTORY_QUESTIONS)))]
-            if kind == "direction":
-                question = Question("direction")
-            elif kind == "yes_no":
-                question = Question("yes_no", hint_class, DIRECTIONS[int(rng.integers(len(DIRECTIONS)))])
-            else:
-                question = Question("location", hint_class)
-            answer = oracle.answer(question)
-            if isinstance(answer, LocationAnswer) and answer.receptacle:
-                mentions.add(answer.receptacle)
-            history.append(Exchange(k, poses[k].cell, question, question.text, answer.text))
-    finally:
-        sim.teleport(before)
+    with sim.without_frames():  # the teleports draw nothing: the oracle answers from the state
+        try:
+            for k in [0, *later]:
+                sim.teleport(poses[k])
+                kind = HISTORY_QUESTIONS[int(rng.integers(len(HISTORY_QUESTIONS)))]
+                if kind == "direction":
+                    question = Question("direction")
+                elif kind == "yes_no":
+                    question = Question("yes_no", hint_class, DIRECTIONS[int(rng.integers(len(DIRECTIONS)))])
+                else:
+                    question = Question("location", hint_class)
+                answer = oracle.answer(question)
+                if isinstance(answer, LocationAnswer) and answer.receptacle:
+                    mentions.add(answer.receptacle)
+                history.append(Exchange(k, poses[k].cell, question, question.text, answer.text))
+        finally:
+            sim.teleport(before)
     return DialogStart(RouteInstruction("cvdn", text, tuple(sorted(mentions))), tuple(history))

@@ -56,6 +56,7 @@ from __future__ import annotations
 
 import math
 import numbers
+from collections import OrderedDict
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from functools import cache, lru_cache
@@ -89,6 +90,7 @@ from moca_sim.scene.generate import generate_scene
 from moca_sim.scene.house import check_room_count, generate_house
 from moca_sim.scene.spec import SceneSpec
 from moca_sim.sim.actions import NAVIGATION, STOP
+from moca_sim.sim.agent import AgentPose
 from moca_sim.sim.simulator import EpisodeFinishedError, SimConfig, Simulator
 from moca_sim.tasks.navigation import (
     MIN_DISTANCE,
@@ -118,6 +120,8 @@ DEPTH_MAX = 10.0
 SEED_BOUND = 2**31
 #: How many (scene, episode seed) draws one reset makes before it says the scene source poses no episode.
 SCENE_DRAWS = 8
+#: How many bytes of frames a VdnEnv keeps by pose (:meth:`VdnEnv.frame_at`): about 21,000 frames at 64×64.
+FRAME_MEMO_BYTES = 256 * 2**20
 #: Keys ``reset(options=...)`` understands.
 RESET_OPTIONS = ("episode_index", "episode", "scene")
 #: The names of the reward terms of ``info["reward_terms"]``.
@@ -352,6 +356,10 @@ class VdnEnv(gymnasium.Env[dict[str, np.ndarray], int]):
         self.action_space = spaces.Discrete(len(MOVES) + len(self.asks))
 
         self.sim = Simulator(SimConfig(width=self.width, height=self.height))
+        #: Frames drawn so far, by (scene, pose) (:meth:`frame_at`), at most :data:`FRAME_MEMO_BYTES` of them.
+        self._frames: OrderedDict[tuple, np.ndarray] = OrderedDict()
+        self._frames_kept = max(1, FRAME_MEMO_BYTES // (self.width * self.height * 3))
+        self._scene_key: str | None = None
         self.episode: NavigationEpisode | None = None
         self.oracle: Oracle | None = None
         self._base_seed: int | None = None
@@ -467,7 +475,8 @@ class VdnEnv(gymnasium.Env[dict[str, np.ndarray], int]):
             except InvalidValueError as error:  # this scene poses no such episode: draw another
                 why = str(error)
                 continue
-            self.sim.teleport(episode.start)
+            with self.sim.without_frames():
+                self.sim.teleport(episode.start)
             return spec, episode
         raise InvalidValueError(f"the scene source posed no {self.task_type or 'navigation'} episode in "
                                 f"{SCENE_DRAWS} draws (seed {self._base_seed}, episode {index}): {why}")
@@ -478,9 +487,11 @@ class VdnEnv(gymnasium.Env[dict[str, np.ndarray], int]):
         if not self._scene_ready or here is None or not (here is spec or (
                 here.scene_id == spec.scene_id and here.hash() == spec.hash())):
             self._scene_ready = False  # until the new scene stands
-            self.sim.reset(spec)
+            with self.sim.without_frames():
+                self.sim.reset(spec)
             if self.sim.doors:  # no action here opens a door: a house's doors stand open
                 self.sim.set_doors(True)
+            self._scene_key = spec.to_json()
             self._scene_ready = True
 
     def _check_given(self, spec: object, episode: object) -> None:
@@ -502,7 +513,8 @@ class VdnEnv(gymnasium.Env[dict[str, np.ndarray], int]):
         if tuple(episode.start_cell) not in geodesic_distances(grid, episode.goal_cells):
             raise InvalidValueError(f"episode {episode.episode_id}: its goal cannot be reached: no path on the "
                                     f"navigation grid from its start cell {episode.start_cell} to its goal cells")
-        self.sim.teleport(episode.start)
+        with self.sim.without_frames():
+            self.sim.teleport(episode.start)
 
     def _begin(self, spec: SceneSpec, episode: NavigationEpisode) -> None:
         """The episode's state: distances, the oracle, the instruction and the dialog's start."""
@@ -557,7 +569,8 @@ class VdnEnv(gymnasium.Env[dict[str, np.ndarray], int]):
         self._qa = (None, None)
         question_cost = 0.0
         if k < len(NAVIGATION):
-            event = self.sim.step(MOVES[k])
+            with self.sim.without_frames():  # the observation's frame comes from frame_at
+                event = self.sim.step(MOVES[k])
             self.cells.append(self.sim.pose.cell)
             self._last = (MOVES[k], event.last_action_success, event.error_message)
         elif k == len(NAVIGATION):
@@ -601,8 +614,39 @@ class VdnEnv(gymnasium.Env[dict[str, np.ndarray], int]):
         return score_navigation_episode(record, grid)
 
     # --- what comes back ---------------------------------------------------------------------
+    def frame_at(self, pose: AgentPose | None = None) -> np.ndarray:
+        """The RGB frame (H×W×3 uint8, read-only) the agent sees standing at ``pose`` (None: where it stands; the
+        agent is put back where it stood). This world stands still: its actions move only the agent, whose own
+        body is not drawn, and step no physics (a move checks collisions by kinematics alone), so a pose's frame
+        is the same bytes every time, and the frames drawn so far are kept by (scene, pose), the least recently
+        seen dropped past :data:`FRAME_MEMO_BYTES`. A turn back to a pose, a revisited cell, the next episode in
+        the same house: no render."""
+        if not self._started:
+            raise MocaSimError("call reset() before frame_at()")
+        sim = self.sim
+        here = sim.pose
+        pose = here if pose is None else pose
+        key = (self._scene_key, pose)
+        frame = self._frames.get(key)
+        if frame is not None:
+            self._frames.move_to_end(key)
+            return frame
+        if pose == here:
+            frame = sim.rgb()
+        else:
+            with sim.without_frames():
+                sim.teleport(pose)
+                try:
+                    frame = sim.rgb()
+                finally:
+                    sim.teleport(here)
+        self._frames[key] = frame
+        if len(self._frames) > self._frames_kept:
+            self._frames.popitem(last=False)
+        return frame
+
     def _observation(self) -> dict[str, np.ndarray]:
-        obs = {"rgb": self.sim.rgb().copy()}
+        obs = {"rgb": self.frame_at().copy()}
         if self.depth:
             obs["depth"] = np.clip(self.sim.depth(), 0.0, DEPTH_MAX).astype(np.float32)[..., None]
         obs["instruction"] = self._instruction_ids.copy()
@@ -646,12 +690,13 @@ class VdnEnv(gymnasium.Env[dict[str, np.ndarray], int]):
             return None
         if not self._started:
             raise MocaSimError("call reset() before render()")
-        return self.sim.rgb().copy()
+        return self.frame_at().copy()
 
     def close(self) -> None:
         """Release the simulator's renderer; the environment can be reset again afterwards (it builds the scene
         again)."""
         self.sim.close()
+        self._frames.clear()
         self._started = self._scene_ready = False
 
 

@@ -266,3 +266,32 @@ def test_the_seen_evaluation_splits_pose_other_episodes_than_train_on_its_floor_
     assert not set(train) & set(seen) and not set(train) & set(tests) and not set(seen) & set(tests)
     assert first_episodes("valid_unseen") != seen  # the unseen split draws as it did (its own style)
     assert train == first_episodes("train")
+
+
+def test_a_pose_seen_again_is_not_drawn_again_and_its_frame_is_the_same_bytes(monkeypatch):
+    from moca_sim.sim import render
+
+    draws = []
+    real = render.SceneRenderer.rgb
+    monkeypatch.setattr(render.SceneRenderer, "rgb", lambda self, *a, **k: draws.append(1) or real(self, *a, **k))
+    left, down = MOVES.index("RotateLeft"), MOVES.index("LookDown")
+    with VdnEnv(**SMALL) as env:
+        env.reset(seed=4)
+        start = env.sim.pose
+        assert len(draws) == 1   # the start's frame alone: building, drawing the episode and standing rendered none
+        frames = [step[0]["rgb"] for step in walk(env, [left] * 4)]
+        assert env.sim.pose == start and len(draws) == 4   # the fourth turn is back at the start: remembered
+        sim = env.sim
+        assert all(f.flags.writeable for f in frames) and not env.frame_at().flags.writeable  # observations: copies
+        fresh = sim.renderer.rgb(sim.data, start.view(sim.config.eye_height))   # (the fifth draw)
+        np.testing.assert_array_equal(frames[-1], fresh)
+        below = start.after("LookDown")
+        elsewhere = env.frame_at(below)   # another pose's frame: drawn there, and the agent put back
+        assert env.sim.pose == start and len(draws) == 6
+        obs = env.step(down)[0]
+        assert env.sim.pose == below and len(draws) == 6   # looked there: the frame was drawn already
+        np.testing.assert_array_equal(obs["rgb"], elsewhere)
+        env.reset(seed=4)   # the same scene and episode again: every frame it shows was drawn before
+        before = len(draws)
+        walk(env, [left] * 3)
+        assert len(draws) == before
