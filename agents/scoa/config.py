@@ -61,13 +61,13 @@ class ScoaConfig:
     ``teacher`` walks the teacher's), the rest with actions sampled from the policy and ``L_IL + rl_weight · L_RL``
     at learning rate ``rl_lr`` (None: ``lr``; the paper's is 1e-4), with the advantages normalised per episode
     (``normalize_advantage``) (``max_updates``: stop a run sooner; a later run with more continues). The cpu
-    preset's RL phase had degraded its imitation policy at ``lr`` 1e-3 with raw advantages: 100 RL updates in,
-    the greedy walk of the no-L_WeTA ablation was one fixed turn-turn-move loop whatever it saw, and both runs'
-    oracle-free validation goal progress fell to 0.00 from +0.30 and −0.35 (their actor and critic gradients
-    were as large as the imitation's, and every update's norm was clipped). Student forcing is every preset's:
-    on these houses the teacher-forced Seq2Seq does not beat random on valid_unseen goal progress and the
-    student-forced one does (``tools/results_nav.py``), and a teacher-forced SCoA's greedy validation walk had
-    gone backwards (goal progress −0.45 m after its 300 imitation updates).
+    preset's RL phase had degraded its imitation policy at ``lr`` 1e-3 with raw advantages: 100 RL updates in, the
+    greedy walk of the no-L_WeTA ablation was one fixed turn-turn-move loop whatever it saw, and both runs'
+    oracle-free validation goal progress fell to 0.00 from +0.30 and −0.35 (their actor and critic gradients were as
+    large as the imitation's, and every update's norm was clipped). Student forcing is every preset's: on these
+    houses the teacher-forced Seq2Seq does not beat random on valid_unseen goal progress and the student-forced one
+    does (``tools/results_nav.py``), and a teacher-forced SCoA's greedy validation walk had gone backwards (goal
+    progress −0.45 m after its 300 imitation updates).
 
     The joint reward is the paper's: ``progress_reward`` (+) when an action shortens the shortest path to the goal
     (in actions) and (−) otherwise (``Stop``: + on success), plus ``question_penalty`` per question. ``epsilon`` is
@@ -75,17 +75,21 @@ class ScoaConfig:
     ``wata_loss`` False train without ``L_WeTA`` / ``L_WaTA`` (the ablations); ``train_gate`` is the gate the
     rollouts ask with (SCoA's: ``learned``). ``oracle_answer_share`` is the share of the training's questions whose
     answer in the state is the oracle's; the rest get the self-answer the agent will have at test. (With the
-    oracle's answer at every question, the cpu run's greedy walk at update 350 turned in place after two moves
-    on 3 of 3 valid_seen episodes with self-answers, while with the never-ask gate it walked, goal progress +1.00,
-    −0.50, +0.25, and with the oracle's answers +3.00, +0.75, 0.00: self-answers were states it had never
-    learned to act from.) ``epsilon`` 0.75 asks unless one of the six actions has about 0.6 of the
-    probability: at 0.5 (about 0.8) the label never said "do not ask" on the cpu run's policy, whose
-    normalised entropies at update 350 lay between 0.69 and 0.77 (5th–95th percentile, 240 valid_seen steps;
-    median 0.75), so the gate learned to ask at 97–98 % of training steps and at every validation step,
-    which is the always-ask baseline. The imitation phase is 600 updates (1,200 episodes): after 300 (and 50 of
+    oracle's answer at every question, the cpu run's greedy walk at update 350 turned in place after two moves on 3
+    of 3 valid_seen episodes with self-answers, while with the never-ask gate it walked, goal progress +1.00, −0.50,
+    +0.25, and with the oracle's answers +3.00, +0.75, 0.00: self-answers were states it had never learned to act
+    from.) ``epsilon`` 0.75 asks unless one of the six actions has about 0.6 of the probability: at 0.5 (about 0.8)
+    the label never said "do not ask" on the cpu run's policy, whose normalised entropies at update 350 lay between
+    0.69 and 0.77 (5th–95th percentile, 240 valid_seen steps; median 0.75), so the gate learned to ask at 97–98 % of
+    training steps and at every validation step, which is the always-ask baseline. ``ask_share`` (None: eq. 2's
+    fixed ``epsilon``) labels instead the most uncertain share of each episode's steps
+    (:func:`~agents.scoa.weta.relative_label`); the cpu preset's is 0.3. With ε = 0.75 the entropy of the run with
+    the detector's features drifted below it as the policy learned (0.646–0.701 at update 300, 5th–95th percentile),
+    the label said "do not ask" almost everywhere, and the gate asked at 6 % of training steps and at none in
+    validation: the never-ask baseline. The imitation phase is 600 updates (1,200 episodes): after 300 (and 50 of
     RL), that run's greedy walk was one RotateRight ×3, MoveAhead loop on 4 of 4 valid_seen episodes. Every
-    ``valid_every`` updates the greedy policy is validated oracle-free; the checkpoint of the best goal
-    progress so far is kept beside the last (``best.pt``)."""
+    ``valid_every`` updates the greedy policy is validated oracle-free; the checkpoint of the best goal progress so
+    far is kept beside the last (``best.pt``)."""
 
     sizes: ScoaSizes = field(default_factory=ScoaSizes)
     env: EnvConfig = SCOA_ENV
@@ -104,6 +108,7 @@ class ScoaConfig:
     critic_weight: float = 0.5
     rl_weight: float = 1.0
     epsilon: float = 0.75
+    ask_share: float | None = None
     progress_reward: float = 2.0
     question_penalty: float = -1.0
     weta_loss: bool = True
@@ -119,6 +124,8 @@ class ScoaConfig:
         check_choice("training gate", self.train_gate, GATES)
         check_choice("forcing", self.forcing, FORCING)
         _number("epsilon", self.epsilon, 0.0, 1.0)
+        if self.ask_share is not None:
+            _number("ask_share", self.ask_share, 0.0, 1.0)
         _number("gamma", self.gamma, 0.0, 1.0)
         _number("progress_reward", self.progress_reward, 0.0, math.inf)
         _number("question_penalty (a cost, added to the reward)", self.question_penalty, -math.inf, 0.0)
@@ -141,7 +148,7 @@ class ScoaConfig:
 
 #: Sized for a 2-core CPU: 64×64 frames of 4-room houses, 1,500 updates of 2 episodes (600 of imitation first), the mask
 #: generator of ``moca-sim train maskgen`` as detector (the committed reference checkpoint), validated every 50.
-CPU = ScoaConfig(valid_every=50)
+CPU = ScoaConfig(valid_every=50, ask_share=0.3)
 #: Nearer the paper's sizes (d_l 512, N = 36 candidates), meant for a GPU.
 PAPER = ScoaConfig(sizes=ScoaSizes(word_dim=300, hidden=512, frame_dim=512, question_dim=512,
                                    patches=(3, 6), action_dim=32, candidates=36),

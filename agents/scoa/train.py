@@ -38,7 +38,7 @@ from agents.scoa.config import CONFIGS, FREE, ScoaConfig
 from agents.scoa.episode import EpisodeMode, EpisodeResult, Rewards, run_episode
 from agents.scoa.policy import ScoaPolicy, ScoaPolicyConfig
 from agents.scoa.wata import confirm_loss, wata_kl
-from agents.scoa.weta import ASK, NO_ASK, weta_loss
+from agents.scoa.weta import ASK, NO_ASK, relative_label, weta_loss
 from moca_sim.errors import InvalidValueError
 
 KIND = "scoa"
@@ -111,7 +111,9 @@ def episode_losses(result: EpisodeResult, config: ScoaConfig, rl: bool, learned_
     teacher = torch.tensor([s["teacher"] for s in steps])
     out = {"nav_loss": F.cross_entropy(logits, teacher)}
     zero = logits.sum() * 0.0
-    gates, labels = torch.cat([s["gate_logits"] for s in steps]), torch.cat([s["label"] for s in steps])
+    gates = torch.cat([s["gate_logits"] for s in steps])
+    labels = (torch.cat([s["label"] for s in steps]) if config.ask_share is None
+              else relative_label(torch.cat([s["entropy"] for s in steps]), config.ask_share))
     out["weta_loss"] = weta_loss(gates, labels) if config.weta_loss else zero
     asked = [s for s in steps if "alpha_q" in s]
     kl, confirm = zero, zero

@@ -54,6 +54,19 @@ def pseudo_label(probs: torch.Tensor, epsilon: float) -> torch.Tensor:
     return (normalised_entropy(probs.detach()) < epsilon).long()
 
 
+def relative_label(entropies: torch.Tensor, share: float) -> torch.Tensor:
+    """Eq. 2's label relative to the episode: :data:`ASK` at the ``round(share · T)`` of its ``T`` steps whose
+    normalised entropies ``entropies`` (T,) are highest (the earlier of equals first), :data:`NO_ASK` elsewhere:
+    "uncertain" measured against the policy's own entropy in that episode rather than a fixed ``ε``, which a
+    policy's entropy drifts past as it trains (see :class:`agents.scoa.config.ScoaConfig`)."""
+    if isinstance(share, bool) or not isinstance(share, (int, float)) or not 0.0 <= share <= 1.0:
+        raise InvalidValueError(f"the asking share must be a number in [0, 1], got {share!r}")
+    order = torch.sort(-entropies.detach().reshape(-1), stable=True).indices
+    label = torch.full((order.numel(),), NO_ASK, dtype=torch.long)
+    label[order[:round(share * order.numel())]] = ASK
+    return label
+
+
 def weta_loss(logits: torch.Tensor, label: torch.Tensor) -> torch.Tensor:
     """Eq. 3: ``-E_y[log b]``, the cross-entropy of the gate's logits (…, 2) against the pseudo-labels (…)."""
     return F.cross_entropy(logits.reshape(-1, 2), label.reshape(-1))

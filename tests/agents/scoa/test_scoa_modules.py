@@ -59,6 +59,21 @@ def test_the_entropy_pseudo_label_asks_when_the_action_distribution_is_near_unif
         pseudo_label(sure, 1.5)
 
 
+def test_the_relative_label_asks_at_the_most_uncertain_share_of_the_episode():
+    from agents.scoa.weta import relative_label
+
+    entropies = torch.tensor([0.60, 0.70, 0.65, 0.70, 0.61])
+    assert relative_label(entropies, 0.4).tolist() == [NO_ASK, ASK, NO_ASK, ASK, NO_ASK]
+    assert relative_label(entropies, 0.2).tolist() == [NO_ASK, ASK, NO_ASK, NO_ASK, NO_ASK]  # the earlier of equals
+    assert relative_label(entropies, 0.0).tolist() == [NO_ASK] * 5
+    assert relative_label(entropies, 1.0).tolist() == [ASK] * 5
+    assert relative_label(entropies - 0.5, 0.4).tolist() == relative_label(entropies, 0.4).tolist()  # scale-free
+    with pytest.raises(InvalidValueError, match=r"asking share must be a number in \[0, 1\], got 1.5"):
+        relative_label(entropies, 1.5)
+    with pytest.raises(InvalidValueError, match=r"ask_share must be a number in \[0.0, 1.0\], got -0.1"):
+        ScoaConfig(ask_share=-0.1)
+
+
 def test_the_weta_loss_is_the_gates_cross_entropy_against_the_labels():
     gate = WeTA(16)
     logits = gate(torch.randn(3, 16)).detach()
