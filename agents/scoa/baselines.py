@@ -4,8 +4,12 @@ within a margin of each other). The ablations without ``L_WeTA`` or ``L_WaTA`` a
 (:class:`~agents.scoa.config.ScoaConfig` ``weta_loss`` / ``wata_loss``), not gates.
 
 A :class:`Gate` is plain data; :meth:`Gate.decide` gives ``b_{t,0}`` of one step as a tensor (the learned gate's
-is the Gumbel-softmax sample, straight-through, while training, and its argmax otherwise; the others' carry no
-gradient). The random gate draws from the generator the episode gives it, itself seeded by (gate seed, episode).
+is eq. 1's Gumbel-softmax sample, straight-through; the others' carry no gradient). The random gate draws from
+the generator the episode gives it, itself seeded by (gate seed, episode); so does the learned gate's Gumbel noise
+outside training (:meth:`Gate.episode_noise`). The learned gate samples at evaluation too, as eq. 1 defines
+``b_t``: trained towards asking at the most uncertain 30 % of steps, its ask probability stayed under ½ at every
+step of the cpu run's validations (0.15–0.28 on 180 valid_seen steps at update ~280), so its argmax never asked,
+and SCoA was the never-ask baseline by construction.
 """
 
 from __future__ import annotations
@@ -42,6 +46,12 @@ class Gate:
     def episode_rng(self, episode_index: int) -> np.random.Generator:
         """The random gate's draws in episode ``episode_index``: a pure function of (seed, episode)."""
         return np.random.default_rng((self.seed, int(episode_index), 41))
+
+    def episode_noise(self, episode_index: int) -> torch.Generator:
+        """The learned gate's Gumbel noise in episode ``episode_index`` outside training: a pure function of (seed,
+        episode)."""
+        seed = int(np.random.default_rng((self.seed, int(episode_index), 43)).integers(2 ** 62))
+        return torch.Generator().manual_seed(seed)
 
     def decide(self, gate_logits: torch.Tensor, action_probs: torch.Tensor, tau: float,
                noise: torch.Generator | None, rng: np.random.Generator) -> torch.Tensor:

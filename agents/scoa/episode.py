@@ -116,8 +116,9 @@ def run_episode(env: gymnasium.Env, policy: ScoaPolicy, views: DetectorViews, se
                 mode: EpisodeMode, noise: torch.Generator | None = None, epsilon: float = 0.5,
                 rewards: Rewards = Rewards()) -> EpisodeResult:
     """Run episode ``index`` of ``seed`` (see the module doc), the view features and the candidates from ``views``
-    (what the detector reads in each frame); ``noise`` draws the Gumbel noise and the sampled
-    actions (None: no noise, and sampling is refused)."""
+    (what the detector reads in each frame); ``noise`` draws the sampled actions, the mixed answers and, when
+    learning, the gate's Gumbel noise (None: sampling is refused; outside learning the gate draws its noise from
+    :meth:`~agents.scoa.baselines.Gate.episode_noise`)."""
     from moca_sim.envs.vdn import MOVES
 
     if (mode.actions == "sample" or mode.oracle_share < 1.0) and noise is None:
@@ -130,6 +131,7 @@ def run_episode(env: gymnasium.Env, policy: ScoaPolicy, views: DetectorViews, se
     distances = goal_distances(env) if mode.learn else None
     target = target_class(env)
     rng = mode.gate.episode_rng(index)
+    gate_noise = noise if mode.learn else mode.gate.episode_noise(index)
     grad = torch.enable_grad() if mode.learn else torch.no_grad()
     trace: list[StepTrace] = []
     steps: list[dict] = []
@@ -157,7 +159,7 @@ def run_episode(env: gymnasium.Env, policy: ScoaPolicy, views: DetectorViews, se
                 d = policy.questions(torch.as_tensor(ids)[None])
                 alpha_q = policy.wata.question_scores(d, valid_t, t, x)
                 i = int(best_question(alpha_q)[0])
-                ask = mode.gate.decide(gate_logits, plain_probs, policy.config.tau, noise if mode.learn else None, rng)
+                ask = mode.gate.decide(gate_logits, plain_probs, policy.config.tau, gate_noise, rng)
                 ask_value = float(ask[0].detach())
                 if ask_value > 0.5 and mode.answers == "oracle" and (
                         mode.oracle_share >= 1.0 or float(torch.rand((), generator=noise)) < mode.oracle_share):
@@ -175,7 +177,7 @@ def run_episode(env: gymnasium.Env, policy: ScoaPolicy, views: DetectorViews, se
                 step |= {"alpha_q": alpha_q, "valid": valid_t, "ask": ask}
                 if mode.learn:
                     x_opt = policy.patches(views(optimal_view(env, MOVES[teacher])).features[None])
-                    step["alpha_a"] = policy.wata.answer_scores(d, valid_t, x_opt)
+                    step["alpha_a"] = policy.wata.answer_scores(d, valid_t, x_opt, torch.tensor([teacher]))
                     good = confirmed_directions(env, distances)
                     confirmed = np.zeros(n_slots, bool)
                     confirmed[:len(cands)] = [c.direction in good for c in cands]

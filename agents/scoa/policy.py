@@ -5,7 +5,9 @@ One navigation step from the state ``(h, c)`` of the previous one (``h_0`` is th
 
 1. the frame's ``P`` patch features ``X_t``: the detector's backbone features pooled to a ``patches`` grid
    (:class:`~agents.scoa.candidates.DetectorViews`: a frozen encoder pretrained on this world's frames, as the
-   paper's are a pretrained ResNet-152's), projected to ``d_f``, plus a learned position embedding per patch;
+   paper's are a pretrained ResNet-152's), with a learned position embedding per patch added before the
+   projection's ReLU (after it, eqs. 4 and 5's sums over the patches would add every position's embedding alike
+   and keep nothing of where in the view a thing is), projected to ``d_f``;
    the candidates' question features ``D_t`` (:class:`~agents.scoa.wata.TextEncoder`);
 2. WeTA's gate logits on ``h`` (eq. 1) and WaTA's question scores ``α^Q`` (eq. 4), the best question ``i``;
 3. eq. 7: ``h ← h + b_{t,0} · [d_i; s_i] W^d``, ``s_i`` the answer embedding: ``s(Yes.)`` or ``s(No.)`` through
@@ -86,7 +88,7 @@ class ScoaPolicy(nn.Module):
         self.text = TextEncoder(self.embed, c.question_dim)
         self.target_state = nn.Linear(c.word_dim, c.hidden)
         self.weta = WeTA(c.hidden)
-        self.wata = WaTA(c.word_dim, c.frame_dim, c.question_dim)
+        self.wata = WaTA(c.word_dim, c.frame_dim, c.question_dim, c.n_actions)
         self.w_d = nn.Linear(2 * c.question_dim, c.hidden, bias=False)
         self.query = nn.Linear(c.hidden, c.frame_dim, bias=False)
         self.prev_action = nn.Embedding(c.n_actions + 1, c.action_dim)
@@ -124,7 +126,7 @@ class ScoaPolicy(nn.Module):
         if features.shape[1:] != self.position.shape[:1] + (self.config.feature_channels,):
             raise InvalidValueError(f"view features must be (B, {self.position.shape[0]}, "
                                     f"{self.config.feature_channels}), got {tuple(features.shape)}")
-        return torch.relu(self.patch(features)) + self.position
+        return torch.relu(self.patch(features) + self.position)
 
     def questions(self, ids: torch.Tensor) -> torch.Tensor:
         """Question (or answer) features (B, N, d_l) of token ids (B, N, L); an all-pad row encodes to something

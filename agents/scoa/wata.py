@@ -10,6 +10,12 @@ The paper trains ``W^a`` only through eq. 6, which alone would let both scores s
 the answer score is also taught what the oracle would confirm (:func:`confirm_loss`: the cross-entropy of
 ``α^A`` against the candidates whose direction begins a shortest path to the goal), and eq. 6 distils that
 teacher (detached) into the question score, which then stands for the oracle when it is gone.
+
+Eq. 5 here also reads the oracle's next optimal action ``a*`` beside its view: ``α^A = σ(D (Σ_i x^opt_i W^a +
+e(a*))^T)``. The view after a turn does not say which way the turn went, and the target's four questions differ
+only in their direction, so from the view alone the answer score could not learn what the oracle confirms: in the
+cpu run without it, the confirm loss stayed at 2.1–2.4 for 290 updates (chance for the candidates it ranks), the
+best question was "Should I go back to the <target>?" at 235 of 240 steps, and the oracle said yes to 42 of them.
 """
 
 from __future__ import annotations
@@ -46,13 +52,15 @@ class TextEncoder(nn.Module):
 
 
 class WaTA(nn.Module):
-    """The what-to-ask policy π_κ: ``W^l`` (d_w → d_l), ``W^v`` and ``W^a`` (d_f → d_l)."""
+    """The what-to-ask policy π_κ: ``W^l`` (d_w → d_l), ``W^v`` and ``W^a`` (d_f → d_l), and ``e``, an embedding
+    (d_l) of each of the ``n_actions`` actions the oracle's next optimal step can be."""
 
-    def __init__(self, word_dim: int, frame_dim: int, question_dim: int):
+    def __init__(self, word_dim: int, frame_dim: int, question_dim: int, n_actions: int):
         super().__init__()
         self.w_l = nn.Linear(word_dim, question_dim, bias=False)
         self.w_v = nn.Linear(frame_dim, question_dim, bias=False)
         self.w_a = nn.Linear(frame_dim, question_dim, bias=False)
+        self.optimal_action = nn.Embedding(n_actions, question_dim)
 
     def question_scores(self, d: torch.Tensor, valid: torch.Tensor, target: torch.Tensor, x: torch.Tensor
                         ) -> torch.Tensor:
@@ -61,9 +69,12 @@ class WaTA(nn.Module):
         vision = masked_softmax((d @ self.w_v(x).sum(1).unsqueeze(-1)).squeeze(-1), valid)
         return masked_softmax(language + vision, valid)
 
-    def answer_scores(self, d: torch.Tensor, valid: torch.Tensor, x_opt: torch.Tensor) -> torch.Tensor:
-        """Eq. 5: ``α^A = σ(Σ_i D (x^opt_i W^a)^T)`` (B, N)."""
-        return masked_softmax((d @ self.w_a(x_opt).sum(1).unsqueeze(-1)).squeeze(-1), valid)
+    def answer_scores(self, d: torch.Tensor, valid: torch.Tensor, x_opt: torch.Tensor, action: torch.Tensor
+                      ) -> torch.Tensor:
+        """Eq. 5 with the oracle's next optimal ``action`` (B,) beside its view (see the module doc):
+        ``α^A = σ(D (Σ_i x^opt_i W^a + e(a*))^T)`` (B, N)."""
+        key = self.w_a(x_opt).sum(1) + self.optimal_action(action.long())
+        return masked_softmax((d @ key.unsqueeze(-1)).squeeze(-1), valid)
 
 
 def wata_kl(alpha_q: torch.Tensor, alpha_a: torch.Tensor, valid: torch.Tensor) -> torch.Tensor:

@@ -85,11 +85,12 @@ def test_the_weta_loss_is_the_gates_cross_entropy_against_the_labels():
 # --- WaTA --------------------------------------------------------------------------------------
 def test_question_and_answer_scores_are_distributions_over_the_valid_candidates():
     torch.manual_seed(0)
-    wata = WaTA(8, 12, 10)
+    wata = WaTA(8, 12, 10, 6)
     d, target, x = torch.randn(2, 5, 10), torch.randn(2, 8), torch.randn(2, 6, 12)
     valid = torch.tensor([[True, True, True, False, False], [True] * 5])
     aq = wata.question_scores(d, valid, target, x)
-    aa = wata.answer_scores(d, valid, torch.randn(2, 6, 12))
+    x_opt, action = torch.randn(2, 6, 12), torch.tensor([2, 4])
+    aa = wata.answer_scores(d, valid, x_opt, action)
     for scores in (aq, aa):
         assert scores.shape == (2, 5)
         assert torch.allclose(scores.sum(-1), torch.ones(2))
@@ -98,6 +99,10 @@ def test_question_and_answer_scores_are_distributions_over_the_valid_candidates(
     language = (d[1] @ wata.w_l(target[1])).softmax(-1)
     vision = (d[1] @ wata.w_v(x[1]).sum(0)).softmax(-1)
     assert torch.allclose(aq[1], (language + vision).softmax(-1), atol=1e-6)
+    # eq. 5 by hand, with the oracle's next optimal action beside its view; another action scores otherwise
+    key = wata.w_a(x_opt[1]).sum(0) + wata.optimal_action.weight[4]
+    assert torch.allclose(aa[1], (d[1] @ key).softmax(-1), atol=1e-6)
+    assert not torch.allclose(aa, wata.answer_scores(d, valid, x_opt, torch.tensor([3, 0])))
     assert best_question(aq).shape == (2,) and int(best_question(aq)[0]) < 3
     with pytest.raises(InvalidValueError, match="at least one valid"):
         masked_softmax(torch.zeros(1, 3), torch.zeros(1, 3, dtype=torch.bool))
@@ -137,6 +142,12 @@ def test_the_policy_step_shapes_and_the_question_update():
     assert x.shape == (1, 6, 12)
     with pytest.raises(InvalidValueError, match=r"view features must be \(B, 6, 4\), got \(1, 6, 5\)"):
         policy.patches(torch.rand(1, 6, 5))
+    # where a thing is survives eqs. 4–5's sum over the patches: the same two patches, swapped, sum otherwise
+    with torch.no_grad():
+        policy.position.normal_()
+    f = torch.zeros(1, 6, 4)
+    f[0, 0], f[0, 2] = torch.tensor([3.0, 0, 0, 0]), torch.tensor([0, 0, 0, -3.0])
+    assert not torch.allclose(policy.patches(f).sum(1), policy.patches(f[:, [2, 1, 0, 3, 4, 5]]).sum(1))
     d = policy.questions(torch.randint(1, 50, (1, 5, 7)))
     assert d.shape == (1, 5, 10)
     s = policy.self_answer(torch.tensor([0.2]), 5)  # the uniform score over 5: p = 1/2
@@ -243,6 +254,23 @@ def test_the_baseline_gates():
     assert rate == pytest.approx(0.3, abs=0.04)
     with pytest.raises(UnknownNameError, match="unknown gate 'sometimes'; valid choices: always, confusion"):
         Gate("sometimes")
+
+
+def test_the_learned_gate_samples_eq_1_outside_training_from_its_episode_noise():
+    """At a 0.3 ask probability the argmax would never ask; the sample asks at about 0.3 of the steps, the same
+    steps again for the same (seed, episode), other steps for another episode."""
+    logits = torch.log(torch.tensor([[0.3, 0.7]]))
+    probs = torch.tensor([[0.5, 0.5]])
+    gate, rng = Gate("learned", seed=2), np.random.default_rng(0)
+
+    def asks(episode: int) -> list[float]:
+        noise = gate.episode_noise(episode)
+        return [float(gate.decide(logits, probs, 1.0, noise, rng)[0]) for _ in range(2000)]
+
+    first = asks(5)
+    assert np.mean(first) == pytest.approx(0.3, abs=0.04)
+    assert asks(5) == first and asks(6) != first
+    assert float(gate.decide(logits, probs, 1.0, None, rng)[0]) == 0.0  # no noise: the argmax
     with pytest.raises(InvalidValueError, match=r"gate rate must be a number in \[0, 1\], got 2"):
         Gate("random", rate=2)
 
