@@ -37,7 +37,7 @@ from agents.scoa.env import (
 )
 from agents.scoa.policy import ScoaPolicy
 from agents.scoa.wata import best_question
-from agents.scoa.weta import ASK, normalised_entropy, pseudo_label
+from agents.scoa.weta import ASK, normalised_entropy
 from moca_sim.errors import InvalidValueError, check_choice
 
 ANSWERS = ("oracle", "self")
@@ -113,7 +113,7 @@ class EpisodeResult:
 
 
 def run_episode(env: gymnasium.Env, policy: ScoaPolicy, views: DetectorViews, seed: int, index: int,
-                mode: EpisodeMode, noise: torch.Generator | None = None, epsilon: float = 0.5,
+                mode: EpisodeMode, noise: torch.Generator | None = None,
                 rewards: Rewards = Rewards()) -> EpisodeResult:
     """Run episode ``index`` of ``seed`` (see the module doc), the view features and the candidates from ``views``
     (what the detector reads in each frame); ``noise`` draws the sampled actions, the mixed answers and, when
@@ -149,8 +149,7 @@ def run_episode(env: gymnasium.Env, policy: ScoaPolicy, views: DetectorViews, se
             gate_logits = policy.weta(state[0])
             with torch.no_grad():
                 plain_probs = policy.advance(state, x, prev)[0].softmax(-1)
-            step: dict = {"gate_logits": gate_logits, "label": pseudo_label(plain_probs, epsilon),
-                          "entropy": normalised_entropy(plain_probs.detach())}
+            step: dict = {"gate_logits": gate_logits, "entropy": normalised_entropy(plain_probs.detach())}
             h = state[0]
             ask_value, question, answer, self_answered, yes_p = 0.0, None, None, False, None
             if cands:

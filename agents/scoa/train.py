@@ -38,7 +38,7 @@ from agents.scoa.config import CONFIGS, FREE, ScoaConfig
 from agents.scoa.episode import EpisodeMode, EpisodeResult, Rewards, run_episode
 from agents.scoa.policy import ScoaPolicy, ScoaPolicyConfig
 from agents.scoa.wata import confirm_loss, wata_kl
-from agents.scoa.weta import ASK, NO_ASK, relative_label, weta_loss
+from agents.scoa.weta import ASK, NO_ASK, pseudo_label, relative_label, weta_loss
 from moca_sim.errors import InvalidValueError
 
 KIND = "scoa"
@@ -112,8 +112,9 @@ def episode_losses(result: EpisodeResult, config: ScoaConfig, rl: bool, learned_
     out = {"nav_loss": F.cross_entropy(logits, teacher)}
     zero = logits.sum() * 0.0
     gates = torch.cat([s["gate_logits"] for s in steps])
-    labels = (torch.cat([s["label"] for s in steps]) if config.ask_share is None
-              else relative_label(torch.cat([s["entropy"] for s in steps]), config.ask_share))
+    entropies = torch.cat([s["entropy"] for s in steps])
+    labels = (pseudo_label(entropies, config.epsilon) if config.ask_share is None
+              else relative_label(entropies, config.ask_share))
     out["weta_loss"] = weta_loss(gates, labels) if config.weta_loss else zero
     asked = [s for s in steps if "alpha_q" in s]
     kl, confirm = zero, zero
@@ -209,7 +210,7 @@ def train_scoa(out_dir: str | Path, config: ScoaConfig | str = "cpu", resume: bo
                 asked = decisions = 0
                 for b in range(config.batch_episodes):
                     result = run_episode(env, policy, views, config.seed, u * config.batch_episodes + b, mode,
-                                         noise, config.epsilon, rewards)
+                                         noise, rewards)
                     terms = episode_losses(result, config, rl, config.train_gate == "learned")
                     episode_loss = (terms["nav_loss"] + terms["weta_loss"] + terms["wata_loss"]
                                     + terms["confirm_loss"] + config.rl_weight * (terms["actor_loss"]

@@ -46,12 +46,13 @@ def normalised_entropy(probs: torch.Tensor) -> torch.Tensor:
     return -(probs * probs.clamp_min(1e-12).log()).sum(-1) / math.log(n)
 
 
-def pseudo_label(probs: torch.Tensor, epsilon: float) -> torch.Tensor:
-    """Eq. 2: the class index of ``one_hot([H(p) < ε])``: :data:`NO_ASK` (1) where the normalised entropy of the
-    action distribution is below ``epsilon``, :data:`ASK` (0) where it is not. No gradient flows through it."""
+def pseudo_label(entropies: torch.Tensor, epsilon: float) -> torch.Tensor:
+    """Eq. 2: the class index of ``one_hot([H(p) < ε])`` of the action distributions' normalised entropies
+    ``entropies`` (:func:`normalised_entropy`): :data:`NO_ASK` (1) where it is below ``epsilon``, :data:`ASK` (0)
+    where it is not. No gradient flows through it."""
     if not 0.0 <= epsilon <= 1.0:
         raise InvalidValueError(f"the entropy threshold epsilon must be in [0, 1], got {epsilon!r}")
-    return (normalised_entropy(probs.detach()) < epsilon).long()
+    return (entropies.detach() < epsilon).long()
 
 
 def relative_label(entropies: torch.Tensor, share: float) -> torch.Tensor:

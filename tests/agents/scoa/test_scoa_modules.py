@@ -51,12 +51,12 @@ def test_the_entropy_pseudo_label_asks_when_the_action_distribution_is_near_unif
     sure = torch.tensor([[0.95, 0.01, 0.01, 0.01, 0.01, 0.01]])
     assert float(normalised_entropy(uniform)) == pytest.approx(1.0)
     assert float(normalised_entropy(torch.tensor([[1.0, 0, 0, 0, 0, 0]]))) == pytest.approx(0.0, abs=1e-6)
-    labels = pseudo_label(torch.cat([uniform, sure]), 0.5)
+    labels = pseudo_label(normalised_entropy(torch.cat([uniform, sure])), 0.5)
     assert labels.tolist() == [ASK, NO_ASK]
-    h = float(normalised_entropy(sure))
-    assert pseudo_label(sure, h - 1e-3).tolist() == [ASK] and pseudo_label(sure, h + 1e-3).tolist() == [NO_ASK]
+    h = normalised_entropy(sure)
+    assert pseudo_label(h, float(h) - 1e-3).tolist() == [ASK] and pseudo_label(h, float(h) + 1e-3).tolist() == [NO_ASK]
     with pytest.raises(InvalidValueError, match=r"epsilon must be in \[0, 1\], got 1.5"):
-        pseudo_label(sure, 1.5)
+        pseudo_label(h, 1.5)
 
 
 def test_the_relative_label_asks_at_the_most_uncertain_share_of_the_episode():
