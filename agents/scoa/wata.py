@@ -13,9 +13,10 @@ teacher (detached) into the question score, which then stands for the oracle whe
 
 Eq. 5 here also reads the oracle's next optimal action ``a*`` beside its view: ``α^A = σ(D (Σ_i x^opt_i W^a +
 e(a*))^T)``. The view after a turn does not say which way the turn went, and the target's four questions differ
-only in their direction, so from the view alone the answer score could not learn what the oracle confirms: in the
-cpu run without it, the confirm loss stayed at 2.1–2.4 for 290 updates (chance for the candidates it ranks), the
-best question was "Should I go back to the <target>?" at 235 of 240 steps, and the oracle said yes to 42 of them.
+only in their direction, so from the view alone the answer score could not learn what the oracle confirms. In the
+cpu run without ``e(a*)``, at update 269, the answer score's top candidate was one the oracle confirms at 3 % of
+139 teacher-walked train steps, where 47 % of the candidates were confirmed; with it, at update 110 of the next
+run, at 93 %.
 """
 
 from __future__ import annotations
