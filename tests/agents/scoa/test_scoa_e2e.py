@@ -189,3 +189,35 @@ def test_the_results_tool_writes_and_replaces_its_docs_section(tmp_path):
     tool.write_docs(docs, "second")
     page = docs.read_text()
     assert page.count(tool.BEGIN) == 1 and "second" in page and "first" not in page and "other section" in page
+
+
+def _diagnose_tool():
+    spec = importlib.util.spec_from_file_location("diagnose_scoa", ROOT / "tools" / "diagnose_scoa.py")
+    tool = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tool)
+    return tool
+
+
+def test_the_diagnosis_reports_wata_weta_and_the_answers_effect(trained, capsys):
+    out, _ = trained
+    tool = _diagnose_tool()
+    tool.main([str(out / "straight" / "checkpoint.pt"), "--episodes", "1"])
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].startswith("WaTA (") and "of the candidates are confirmed" in lines[0]
+    assert any(line.startswith("  best question") and "Should I go" in line for line in lines)
+    weta = next(line for line in lines if line.startswith("WeTA ("))
+    assert "AUC against its label" in weta
+    effects = [line for line in lines if line.startswith("goal progress, ")]
+    assert len(effects) == 3 and effects[0].startswith("goal progress, no question: ")
+
+
+def test_the_diagnosis_auc_is_the_chance_a_positive_scores_above_a_negative():
+    import numpy as np
+
+    auc = _diagnose_tool().auc
+    y = np.array([False, True, False, True])
+    assert auc(np.array([0.1, 0.9, 0.2, 0.8]), y) == 1.0
+    assert auc(np.array([0.9, 0.1, 0.8, 0.2]), y) == 0.0
+    assert auc(np.ones(4), y) == 0.5
+    assert auc(np.array([0.3, 0.1, 0.2, 0.3]), y) == 0.375  # of its 4 pairs: 0 + 0 + ½ (a tie) + 1
+    assert np.isnan(auc(np.ones(3), np.array([True, True, True])))
