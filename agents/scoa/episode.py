@@ -5,7 +5,11 @@ oracle's or its own answers, and, when learning, every term the losses need.
 ``oracle`` (the oracle answers the chosen question) or ``self`` (the self-answer stands in, as the paper
 evaluates SCoA), with ``oracle_share`` < 1 only that share of the asked steps' states getting the oracle's
 answer (the rest the self-answer, drawn from the episode's noise: how SCoA trains, so that it learns to act on
-both); ``oracle`` False removes the oracle altogether (then ``answers='oracle'``, the teacher and
+both; the self-answer reads the question score without its gradient, so that the question score learns from
+eq. 6 alone: with the gradient, the navigation loss raised the chosen question's score, which kept it chosen, and
+the cpu run's best question was "Should I go back to the <target>?" at 98 % of train steps by update 225, a
+question the oracle confirmed at 2 % of them, where the answer score's top pick was confirmed at 96 %);
+``oracle`` False removes the oracle altogether (then ``answers='oracle'``, the teacher and
 learning, which all need it, are errors); ``actions`` ``teacher`` (walk the shortest-path teacher,
 :func:`agents.nav.env.teacher_action`), ``sample`` (from ``p^a``) or ``greedy`` (its argmax); ``learn`` keeps
 the graph and the loss terms.
@@ -165,7 +169,7 @@ def run_episode(env: gymnasium.Env, policy: ScoaPolicy, views: DetectorViews, se
                     answer, yes = link.answer(cands, i)
                     s = policy.answer_embedding(torch.tensor([float(yes)]))
                 else:
-                    s = policy.self_answer(alpha_q[:, i], len(cands))
+                    s = policy.self_answer(alpha_q[:, i].detach(), len(cands))
                     if ask_value > 0.5:
                         odds = float(alpha_q[0, i].detach()) * len(cands)
                         yes_p, self_answered = odds / (odds + 1), True

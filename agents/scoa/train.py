@@ -12,11 +12,13 @@ the KL of the question scores from the answer scores (eq. 6) plus the answer sco
 over the steps. ``L_RL`` is :func:`a2c_loss`.
 
 A run folder as :mod:`agents.nav.il`'s: ``log.csv`` and ``tensorboard/`` (one row per update: ``update``,
-``episodes``, the losses, the mean joint return, the asking rate, and every ``valid_every`` updates the greedy
-policy's oracle-free ``valid_goal_progress``, ``valid_success``, ``valid_questions`` on ``valid_episodes``
-episodes of ``valid_split``), ``checkpoint.pt`` (kind ``scoa``, with its detector: the committed reference
-named by its sha256, any other embedded; every ``save_every`` updates and at the end, atomically), ``best.pt``
-(the same, at the validation of the best goal progress so far: what the results evaluate) and ``metrics.json``.
+``episodes``, the losses, the shares of steps whose top candidate by the answer and by the question score the
+oracle confirms (:func:`top_confirmed`), the mean joint return, the asking rate, and every ``valid_every``
+updates the greedy policy's oracle-free ``valid_goal_progress``, ``valid_success``, ``valid_questions`` on
+``valid_episodes`` episodes of ``valid_split``), ``checkpoint.pt`` (kind ``scoa``, with its detector: the
+committed reference named by its sha256, any other embedded; every ``save_every`` updates and at the end,
+atomically), ``best.pt`` (the same, at the validation of the best goal progress so far: what the results
+evaluate) and ``metrics.json``.
 A run started again continues from its checkpoint exactly.
 """
 
@@ -44,9 +46,9 @@ from moca_sim.errors import InvalidValueError
 KIND = "scoa"
 #: The checkpoint of the best validation goal progress so far, beside ``checkpoint.pt`` (the last).
 BEST = "best.pt"
-LOG_COLUMNS = ("step", "episodes", "loss", "nav_loss", "weta_loss", "wata_loss", "confirm_loss", "actor_loss",
-               "critic_loss", "return", "asking_rate", "seconds", "valid_goal_progress", "valid_success",
-               "valid_questions")
+LOG_COLUMNS = ("step", "episodes", "loss", "nav_loss", "weta_loss", "wata_loss", "confirm_loss", "answer_confirmed",
+               "question_confirmed", "actor_loss", "critic_loss", "return", "asking_rate", "seconds",
+               "valid_goal_progress", "valid_success", "valid_questions")
 #: Random streams of :func:`agents.runs.seeded_generator`: an update's Gumbel noise and sampled actions.
 _NOISE = 0
 
@@ -124,6 +126,7 @@ def episode_losses(result: EpisodeResult, config: ScoaConfig, rl: bool, learned_
         c = confirm_loss(aa, torch.cat([s["confirmed"] for s in asked]), valid)
         confirm = zero if c is None else c
     out["wata_loss"], out["confirm_loss"] = kl, confirm
+    out["answer_confirmed"], out["question_confirmed"] = top_confirmed(asked)
     progress = [s["progress"] for s in steps]
     penalties = torch.tensor([s["penalty"] for s in steps])
     out["return"] = float(sum(progress) + penalties.sum())
@@ -143,6 +146,16 @@ def episode_losses(result: EpisodeResult, config: ScoaConfig, rl: bool, learned_
     else:
         out["actor_loss"] = out["critic_loss"] = zero
     return out
+
+
+def top_confirmed(steps: list[dict]) -> tuple[float, float]:
+    """The share of ``steps`` whose top candidate by the answer score, and by the question score, is one the oracle
+    confirms (0 without steps): what WaTA has learned, logged beside its losses."""
+    if not steps:
+        return 0.0, 0.0
+    hits = [(bool(s["confirmed"][0, int(s["alpha_a"][0].argmax())]),
+             bool(s["confirmed"][0, int(s["alpha_q"][0].argmax())])) for s in steps]
+    return sum(a for a, _ in hits) / len(hits), sum(q for _, q in hits) / len(hits)
 
 
 def validate(policy: ScoaPolicy, views: DetectorViews, config: ScoaConfig) -> dict:

@@ -374,3 +374,13 @@ def test_a_checkpoint_names_the_reference_detector_by_sha256_and_embeds_any_othe
     embedded = detector_state(build_detector(untrained), untrained)
     rebuilt = detector_from_state(embedded).state_dict()
     assert all(torch.equal(v, rebuilt[k]) for k, v in embedded["model"].items())
+
+
+def test_the_logged_shares_of_confirmed_top_candidates():
+    from agents.scoa.train import top_confirmed
+
+    confirmed = torch.tensor([[False, True, False]])
+    scores = (([0.1, 0.8, 0.1], [0.5, 0.3, 0.2]), ([0.2, 0.7, 0.1], [0.2, 0.5, 0.3]))
+    steps = [{"confirmed": confirmed, "alpha_a": torch.tensor([a]), "alpha_q": torch.tensor([q])} for a, q in scores]
+    assert top_confirmed(steps) == (1.0, 0.5)
+    assert top_confirmed([]) == (0.0, 0.0)
