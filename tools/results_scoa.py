@@ -5,18 +5,19 @@ valid_seen and valid_unseen houses of MocaSim/VDN-v0; written to ``table.md`` an
 
 Each trained row is one ``moca-sim train`` command (listed in the table); the two rows of #10 are
 ``tools/results_nav.py``'s own runs (``--nav-out``, its records ``--nav-records``: trained here only if that tool
-has not trained them yet, by its commands into its folders); the gate baselines are SCoA's own
-checkpoint run with another gate (the random gate at the asking rate SCoA measured on the same split). Every
-SCoA row is evaluated oracle-free, with self-answers, as the paper evaluates SCoA, except "SCoA, oracle at test".
-Every row is evaluated greedily on the first ``--episodes`` episodes of seed ``--seed`` of each split (the same
-episodes for every row: the environment's episodes are pure functions of (seed, k)) in houses of ``--rooms``
-rooms. Everything resumes, on this machine and the next: two trainings run at a time (``--jobs``), a training
-command is skipped once its ``metrics.json`` exists, an evaluation appends each episode's metrics to
-``eval/<row>/<split>.jsonl`` and continues after the last one written, and the run's records (``--records``,
-default ``results/scoa``, kept in git: ``tools/run_records.py``) get each training's folder as the trainer writes
-it and every evaluated episode; a fresh ``--out`` is filled from them first. The
-first episode of each SCoA row and split is also written as a trace (``eval/<row>/<split>_trace0.json``) for
-``moca-sim viz --nav-trace``.
+has not trained them yet, by its commands into its folders); the gate baselines are SCoA's own checkpoint run with
+another gate (the random gate at the asking rate SCoA measured on the same split and in the same setting). Every
+SCoA row is evaluated oracle-free, with self-answers, as the paper evaluates SCoA, except the rows marked "oracle at
+test" (the random, always, model-confusion and SCoA gates with the oracle answering, where asking brings information
+the agent lacks). Every row's actions are greedy (SCoA's learned gate samples eq. 1 from a per-episode seed) on the
+first ``--episodes`` episodes of seed ``--seed`` of each split (the same episodes for every row: the environment's
+episodes are pure functions of (seed, k)) in houses of ``--rooms`` rooms. Everything resumes, on this machine and
+the next: two trainings run at a time (``--jobs``), a training command is skipped once its ``metrics.json`` exists,
+an evaluation appends each episode's metrics to ``eval/<row>/<split>.jsonl`` and continues after the last one
+written, and the run's records (``--records``, default ``results/scoa``, kept in git: ``tools/run_records.py``) get
+each training's folder as the trainer writes it and every evaluated episode; a fresh ``--out`` is filled from them
+first. The first episode of each SCoA row and split is also written as a trace (``eval/<row>/<split>_trace0.json``)
+for ``moca-sim viz --nav-trace``.
 
     python tools/results_scoa.py --detector runs/maskgen/checkpoint.pt      # cpu configs, into out/results_scoa
     python tools/results_scoa.py --config tiny --episodes 2 --rooms 2 --out out/results_scoa_tiny --records '' \
@@ -73,12 +74,18 @@ ROWS: tuple[Row, ...] = (
     Row("SCoA without L_WeTA", "no_weta", "scoa_no_weta", ("scoa", "--no-weta-loss"), gate="learned"),
     Row("SCoA without L_WaTA", "no_wata", "scoa_no_wata", ("scoa", "--no-wata-loss"), gate="learned"),
     Row("SCoA (self-Q&A, no oracle)", "scoa", "scoa", SCOA, gate="learned"),
+    Row("Random ask, oracle at test (at SCoA's rate with it)", "random_oracle", "scoa", SCOA, gate="random",
+        answers="oracle", oracle=True),
+    Row("Always ask, oracle at test", "always_oracle", "scoa", SCOA, gate="always", answers="oracle", oracle=True),
+    Row("Model confusion, oracle at test", "confusion_oracle", "scoa", SCOA, gate="confusion", answers="oracle",
+        oracle=True),
     Row("SCoA, oracle at test", "scoa_oracle", "scoa", SCOA, gate="learned", answers="oracle", oracle=True),
 )
 
 
-#: The SCoA row (its measured asking rate sets the random gate's).
+#: The SCoA rows, oracle-free and with the oracle at test (their measured asking rates set the random gates').
 SCOA_ROW = next(r for r in ROWS if r.key == "scoa")
+SCOA_ORACLE_ROW = next(r for r in ROWS if r.key == "scoa_oracle")
 
 
 def _cli(*args: str) -> list[str]:
@@ -266,22 +273,25 @@ def main(argv: list[str] | None = None) -> str:
                                                                                  nav_out))) for row in rows],
                       folder, kept, jobs=args.jobs, env=env)
     results: dict = {}
-    order = sorted(ROWS, key=lambda r: r.key == "random")  # the random gate needs SCoA's measured rate
+    order = sorted(ROWS, key=lambda r: r.gate == "random")  # the random gates need SCoA's measured rates
     for row in order:
         results[row.label] = {}
+        rate_row = SCOA_ORACLE_ROW if row.oracle else SCOA_ROW
         for split in SPLITS:
-            rate = results[SCOA_ROW.label][split]["asking_rate"] if row.gate == "random" else None
+            rate = results[rate_row.label][split]["asking_rate"] if row.gate == "random" else None
             results[row.label][split] = evaluate_row(row, out, split, args.rooms, args.episodes, args.seed, rate,
                                                      nav_out, records)
         print(row.label, {s: round(results[row.label][s]["goal_progress"], 3) for s in SPLITS}, flush=True)
-    rates = ", ".join(f"{s} {results[SCOA_ROW.label][s]['asking_rate']:.2f}" for s in SPLITS)
+    rates = "; ".join(f"{name}: " + ", ".join(f"{s} {results[r.label][s]['asking_rate']:.2f}" for s in SPLITS)
+                      for name, r in (("oracle-free", SCOA_ROW), ("with the oracle", SCOA_ORACLE_ROW)))
     legend = (f"{args.episodes} episodes per split (seed {args.seed}) in {args.rooms}-room houses, trainers' --config "
               f"{args.config}. GP: goal progress (m), SR/OSR: (oracle) success rate, SPL; Q/ep: questions per "
               "episode; ask rate: questions per decision; closer: the share of questions after which the agent "
               "was closer to the goal by the next question (or the end) than when it asked (SCoA's Fig. 4). SCoA "
               "rows run oracle-free with self-answers unless marked, from each run's best.pt (the update of its best "
-              "oracle-free validation goal progress on valid_seen, in the training column); the random gate asks at "
-              f"SCoA's rate ({rates}).")
+              "oracle-free validation goal progress on valid_seen, in the training column); each random gate asks at "
+              f"SCoA's rate in the same setting ({rates}). The rows marked \"oracle at test\" let the oracle answer "
+              "every question: there the gates differ in when they ask for information the agent lacks.")
     text = legend + "\n\n" + table(results, out, args.config, args.detector, nav_out)
     (out / "table.md").write_text(text + "\n")
     (out / "results.json").write_text(json.dumps(results, indent=1) + "\n")
