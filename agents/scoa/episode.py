@@ -7,8 +7,9 @@ evaluates SCoA), with ``oracle_share`` < 1 only that share of the asked steps' s
 answer (the rest the self-answer, drawn from the episode's noise: how SCoA trains, so that it learns to act on
 both; the self-answer reads the question score without its gradient, so that the question score learns from
 eq. 6 alone: with the gradient, the navigation loss raised the chosen question's score, which kept it chosen, and
-the cpu run's best question was "Should I go back to the <target>?" at 98 % of train steps by update 225, a
-question the oracle confirmed at 2 % of them, where the answer score's top pick was confirmed at 96 %);
+by update 225 of the cpu run the best question was "Should I go back to the <target>?" at 128 or more of 139
+teacher-walked train steps, and the question score's top pick was confirmed at 2 % of them, the answer score's
+at 96 %);
 ``oracle`` False removes the oracle altogether (then ``answers='oracle'``, the teacher and
 learning, which all need it, are errors); ``actions`` ``teacher`` (walk the shortest-path teacher,
 :func:`agents.nav.env.teacher_action`), ``sample`` (from ``p^a``) or ``greedy`` (its argmax); ``learn`` keeps
