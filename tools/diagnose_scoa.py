@@ -36,6 +36,7 @@ from agents.scoa.agent import evaluate_episode, load_scoa, trained_env  # noqa: 
 from agents.scoa.baselines import Gate  # noqa: E402
 from agents.scoa.config import config_from_dict  # noqa: E402
 from agents.scoa.episode import EpisodeMode, run_episode  # noqa: E402
+from agents.scoa.train import top_confirmed  # noqa: E402
 from agents.scoa.weta import ASK, pseudo_label, relative_label  # noqa: E402
 from moca_sim.data.splits import SPLITS  # noqa: E402
 
@@ -56,23 +57,22 @@ def auc(scores: np.ndarray, positive: np.ndarray) -> float:
 def wata(env, policy, views, episodes: int) -> dict:
     """Part 1 (see the module doc): the top candidates' confirmed shares and the most asked questions."""
     mode = EpisodeMode(gate=Gate("always"), answers="oracle", oracle=True, actions="teacher", learn=True)
-    top_a = top_q = base = steps = 0
+    scored: list[dict] = []
+    base = 0.0
     asked: collections.Counter = collections.Counter()
     for k in range(episodes):
         result = run_episode(env, policy, views, _SEED, k, mode, runs.seeded_generator(_SEED, 0, k))
         for step, trace in zip(result.steps, result.trace):
             if "alpha_a" not in step:
                 continue
-            valid = step["valid"][0]
-            confirmed = step["confirmed"][0] & valid
-            top_a += bool(confirmed[int(step["alpha_a"][0].argmax())])
-            top_q += bool(confirmed[int(step["alpha_q"][0].argmax())])
-            base += float(confirmed.sum() / valid.sum())
-            steps += 1
+            scored.append(step)
+            base += float((step["confirmed"][0] & step["valid"][0]).sum() / step["valid"][0].sum())
             asked[trace.question] += 1
+    steps = len(scored)
     if not steps:
         return {"steps": 0}
-    return {"steps": steps, "answer_top_confirmed": top_a / steps, "question_top_confirmed": top_q / steps,
+    top_a, top_q = top_confirmed(scored)
+    return {"steps": steps, "answer_top_confirmed": top_a, "question_top_confirmed": top_q,
             "confirmed_share": base / steps, "questions": asked.most_common(3)}
 
 
