@@ -6,10 +6,13 @@ acts on the answers at all.
    how often the top candidate of the answer score ``α^A`` and of the question score ``α^Q`` is one the oracle
    confirms, against the share of all candidates it confirms (what a random pick would get), and the best
    questions most often asked.
-2. **WeTA**, on the same episodes walked greedily with SCoA's own gate and self-answers: the gate's ask
-   probability (5th, 50th, 95th percentiles) and its AUC against the label it is trained on (the most uncertain
-   ``ask_share`` of each episode's steps, or eq. 2's ``ε``, as the checkpoint's config says): 0.5 is a gate that
-   cannot tell one step from another.
+2. **The agent's own walk**, the same episodes walked greedily with SCoA's own gate and self-answers, as it is
+   evaluated: WeTA's ask probability (5th, 50th, 95th percentiles) and its AUC against the label it is trained on
+   (the most uncertain ``ask_share`` of each episode's steps, or eq. 2's ``ε``, as the checkpoint's config says),
+   WaTA's confirmed shares on these steps (the teacher's walk stays on the shortest path, the agent's does not,
+   and the questions the oracle confirms differ), and the self-answer's AUC: how well its probability of yes for
+   the best question tells the steps where the oracle would say yes from the others. 0.5 is a gate, or a
+   self-answer, that cannot tell one step from another.
 3. **The answers' effect**, oracle-free greedy goal progress with no question, with a self-answered question at
    every step, and with the oracle answering every step: equal numbers mean the policy ignores what it is told.
 
@@ -54,32 +57,43 @@ def auc(scores: np.ndarray, positive: np.ndarray) -> float:
     return float((ranks[positive].sum() - pos * (pos + 1) / 2) / (pos * (len(positive) - pos)))
 
 
+def confirmed_shares(steps: list[dict]) -> dict:
+    """WaTA on ``steps`` (the learning terms of :func:`~agents.scoa.episode.run_episode`): the share whose top
+    candidate by ``α^A`` and by ``α^Q`` the oracle confirms, the share of all candidates it confirms (what a random
+    pick gets), and the self-answer's AUC: its probability of yes for the best question (``Nα/(Nα+1)``) against
+    whether the oracle confirms that question."""
+    scored = [s for s in steps if "alpha_a" in s]
+    if not scored:
+        return {"steps": 0}
+    top_a, top_q = top_confirmed(scored)
+    base = float(np.mean([float((s["confirmed"][0] & s["valid"][0]).sum() / s["valid"][0].sum()) for s in scored]))
+    yes, said = [], []
+    for s in scored:
+        alpha_q, i = s["alpha_q"][0].detach(), int(s["alpha_q"][0].argmax())
+        odds = float(alpha_q[i]) * int(s["valid"][0].sum())
+        yes.append(odds / (odds + 1))
+        said.append(bool(s["confirmed"][0, i]))
+    return {"steps": len(scored), "answer_top_confirmed": top_a, "question_top_confirmed": top_q,
+            "confirmed_share": base, "self_answer_auc": auc(np.array(yes), np.array(said))}
+
+
 def wata(env, policy, views, episodes: int) -> dict:
     """Part 1 (see the module doc): the top candidates' confirmed shares and the most asked questions."""
     mode = EpisodeMode(gate=Gate("always"), answers="oracle", oracle=True, actions="teacher", learn=True)
-    scored: list[dict] = []
-    base = 0.0
+    steps: list[dict] = []
     asked: collections.Counter = collections.Counter()
     for k in range(episodes):
         result = run_episode(env, policy, views, _SEED, k, mode, runs.seeded_generator(_SEED, 0, k))
-        for step, trace in zip(result.steps, result.trace):
-            if "alpha_a" not in step:
-                continue
-            scored.append(step)
-            base += float((step["confirmed"][0] & step["valid"][0]).sum() / step["valid"][0].sum())
-            asked[trace.question] += 1
-    steps = len(scored)
-    if not steps:
-        return {"steps": 0}
-    top_a, top_q = top_confirmed(scored)
-    return {"steps": steps, "answer_top_confirmed": top_a, "question_top_confirmed": top_q,
-            "confirmed_share": base / steps, "questions": asked.most_common(3)}
+        steps += result.steps
+        asked.update(t.question for s, t in zip(result.steps, result.trace) if "alpha_a" in s)
+    return confirmed_shares(steps) | {"questions": asked.most_common(3)}
 
 
-def weta(env, policy, views, episodes: int, config) -> dict:
-    """Part 2 (see the module doc): the gate's ask probabilities and their AUC against its training label."""
+def own_walk(env, policy, views, episodes: int, config) -> dict:
+    """Part 2 (see the module doc): the gate's ask probabilities and their AUC against its training label, and
+    WaTA's shares on the agent's own steps."""
     mode = EpisodeMode(gate=Gate("learned", seed=_SEED), answers="self", oracle=True, learn=True)
-    probabilities, labels = [], []
+    probabilities, labels, steps = [], [], []
     for k in range(episodes):
         result = run_episode(env, policy, views, _SEED, k, mode, runs.seeded_generator(_SEED, 1, k))
         entropies = torch.cat([s["entropy"] for s in result.steps])
@@ -87,8 +101,10 @@ def weta(env, policy, views, episodes: int, config) -> dict:
                  else relative_label(entropies, config.ask_share))
         labels.append(label.numpy() == ASK)
         probabilities.append([t.gate_probability for t in result.trace])
+        steps += result.steps
     p, y = np.concatenate(probabilities), np.concatenate(labels)
-    return {"steps": len(p), "ask_probability": np.quantile(p, [0.05, 0.5, 0.95]).tolist(), "auc": auc(p, y)}
+    return {"steps": len(p), "ask_probability": np.quantile(p, [0.05, 0.5, 0.95]).tolist(), "auc": auc(p, y),
+            "wata": confirmed_shares(steps)}
 
 
 def answer_effect(env, policy, views, episodes: int) -> dict:
@@ -98,6 +114,14 @@ def answer_effect(env, policy, views, episodes: int) -> dict:
              "oracle-answered question every step": EpisodeMode(gate=Gate("always"), answers="oracle", oracle=True)}
     return {name: float(np.mean([evaluate_episode(env, policy, views, _SEED, k, mode).metrics["goal_progress"]
                                  for k in range(episodes)])) for name, mode in modes.items()}
+
+
+def _wata_line(w: dict, walk: str) -> str:
+    nan = float("nan")
+    return (f"WaTA ({w['steps']} {walk} steps): the top candidate is one the oracle confirms at "
+            f"{w.get('answer_top_confirmed', nan):.2f} (answer score) and {w.get('question_top_confirmed', nan):.2f} "
+            f"(question score) of the steps; {w.get('confirmed_share', nan):.2f} of the candidates are confirmed; "
+            f"the self-answer's AUC against the oracle's answer {w.get('self_answer_auc', nan):.3f}")
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -115,16 +139,14 @@ def main(argv: list[str] | None = None) -> None:
     env = trained_env(ckpt).with_split(args.split).make()
     try:
         w = wata(env, policy, views, args.episodes)
-        print(f"WaTA ({w['steps']} teacher-walked steps): the top candidate is one the oracle confirms at "
-              f"{w.get('answer_top_confirmed', float('nan')):.2f} (answer score) and "
-              f"{w.get('question_top_confirmed', float('nan')):.2f} (question score) of the steps; "
-              f"{w.get('confirmed_share', float('nan')):.2f} of the candidates are confirmed")
+        print(_wata_line(w, "teacher-walked"))
         for question, n in w.get("questions", []):
             print(f"  best question {n}x: {question}")
-        g = weta(env, policy, views, args.episodes, config_from_dict(ckpt["config"]))
+        g = own_walk(env, policy, views, args.episodes, config_from_dict(ckpt["config"]))
         q05, q50, q95 = g["ask_probability"]
         print(f"WeTA ({g['steps']} greedy steps): ask probability {q05:.2f} / {q50:.2f} / {q95:.2f} "
               f"(5th / 50th / 95th percentile), AUC against its label {g['auc']:.3f}")
+        print(_wata_line(g["wata"], "greedy"))
         for name, gp in answer_effect(env, policy, views, args.episodes).items():
             print(f"goal progress, {name}: {gp:+.2f} m")
     finally:

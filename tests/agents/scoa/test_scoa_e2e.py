@@ -207,8 +207,27 @@ def test_the_diagnosis_reports_wata_weta_and_the_answers_effect(trained, capsys)
     assert any(line.startswith("  best question") and "Should I go" in line for line in lines)
     weta = next(line for line in lines if line.startswith("WeTA ("))
     assert "AUC against its label" in weta
+    own = next(line for line in lines if line.startswith("WaTA (") and "greedy steps" in line)
+    assert "the self-answer's AUC against the oracle's answer" in own
     effects = [line for line in lines if line.startswith("goal progress, ")]
     assert len(effects) == 3 and effects[0].startswith("goal progress, no question: ")
+
+
+def test_the_diagnosis_scores_the_self_answer_against_the_oracles_answer():
+    import torch
+
+    def step(alpha_q, confirmed):
+        q = torch.tensor([alpha_q])
+        return {"alpha_q": q, "alpha_a": q, "valid": torch.ones_like(q, dtype=torch.bool),
+                "confirmed": torch.tensor([confirmed])}
+
+    # the best question is confirmed where the question score is sure of it, not where it is not: AUC 1
+    steps = [step([0.7, 0.2, 0.1], [True, False, False]), step([0.4, 0.35, 0.25], [False, True, True])]
+    shares = _diagnose_tool().confirmed_shares(steps)
+    assert shares["steps"] == 2 and shares["question_top_confirmed"] == 0.5
+    assert shares["confirmed_share"] == pytest.approx((1 / 3 + 2 / 3) / 2)
+    assert shares["self_answer_auc"] == 1.0
+    assert _diagnose_tool().confirmed_shares([{"entropy": torch.zeros(1)}]) == {"steps": 0}
 
 
 def test_the_diagnosis_auc_is_the_chance_a_positive_scores_above_a_negative():
