@@ -1,12 +1,13 @@
 """Seed 002's explaining controller: the navigation policy's choices weighed by the speaker.
 
-At each step, for every candidate action (the moves and ``Stop``), the controller scores the trajectory so far
-with that action appended by how well the speaker's likelihood of the *given* instruction matches it
-(:meth:`~agents.speaker.model.Speaker.log_likelihood`, per word), plus the policy's own log-probability of the
-action, and takes the best (``speaker_weight`` weighs the two). The partial path's speaker input at step t is
-the frames seen so far with the actions taken from them, so a candidate needs no look-ahead rendering. Each
-step's explanation (``explanations``): the given instruction, the instruction the speaker writes for the path
-so far with the chosen action (the controller's account of what it did), and every candidate's scores.
+At each step, for every candidate action (MoveAhead, RotateLeft, RotateRight and ``Stop`` by default), the
+controller scores the trajectory so far with that action appended by how well the speaker's likelihood of the
+*given* instruction matches it (:meth:`~agents.speaker.model.Speaker.log_likelihood`, per word), plus the policy's
+own log-probability of the action, and takes the best (``speaker_weight`` weighs the two). The partial path's
+speaker input at step t is the frames seen so far with the actions taken from them, so a candidate needs no
+look-ahead rendering. Each step's explanation (``explanations``): the given instruction, the instruction the
+speaker writes for the path so far with the chosen action (the controller's account of what it did), and every
+candidate's scores.
 
 :func:`explain_episode` runs it on one episode and writes a :mod:`moca_sim.viz.nav_trace` file with each step's
 synthesized instruction and the chosen action's scores (``moca-sim explain``; ``moca-sim viz --nav-trace`` draws it).
