@@ -1,7 +1,6 @@
 """The asking-agent results table (issue 16): SCoA, its gates' baselines (never, random at SCoA's rate, always,
-model confusion), its ablations without L_WeTA and L_WaTA, and #10's Seq2Seq and vision-only agents, on
-valid_seen and valid_unseen houses of MocaSim/VDN-v0; written to ``table.md`` and to its own section of
-``docs/results.md``.
+model confusion), its ablations without L_WeTA and L_WaTA, and #10's Seq2Seq and vision-only agents, on valid_seen
+and valid_unseen houses of MocaSim/VDN-v0; written to ``table.md`` and to its own section of ``docs/results.md``.
 
 Each trained row is one ``moca-sim train`` command (listed in the table); the two rows of #10 are
 ``tools/results_nav.py``'s own runs (``--nav-out``, its records ``--nav-records``: trained here only if that tool
@@ -16,8 +15,9 @@ the next: two trainings run at a time (``--jobs``), a training command is skippe
 an evaluation appends each episode's metrics to ``eval/<row>/<split>.jsonl`` and continues after the last one
 written, and the run's records (``--records``, default ``results/scoa``, kept in git: ``tools/run_records.py``) get
 each training's folder as the trainer writes it and every evaluated episode; a fresh ``--out`` is filled from them
-first. The first episode of each SCoA row and split is also written as a trace (``eval/<row>/<split>_trace0.json``)
-for ``moca-sim viz --nav-trace``.
+first. Below the table, SCoA's goal progress minus each gate's, paired episode by episode, with the 95 % interval of
+the mean difference. The first episode of each SCoA row and split is also written as a trace
+(``eval/<row>/<split>_trace0.json``) for ``moca-sim viz --nav-trace``.
 
     python tools/results_scoa.py --detector runs/maskgen/checkpoint.pt      # cpu configs, into out/results_scoa
     python tools/results_scoa.py --config tiny --episodes 2 --rooms 2 --out out/results_scoa_tiny --records '' \
@@ -232,6 +232,36 @@ def table(results: dict, out: Path, config: str, detector: str | None, nav_out: 
     return "\n".join(lines)
 
 
+#: SCoA's rows against the gates evaluated on the same checkpoint and episodes: (SCoA row key, the others' keys).
+PAIRED = (("scoa", ("never", "random", "always", "confusion")),
+          ("scoa_oracle", ("never", "random_oracle", "always_oracle", "confusion_oracle")))
+
+
+def episode_values(out: Path, key: str, split: str, episodes: int, metric: str = "goal_progress") -> list[float]:
+    """``metric`` of the first ``episodes`` episodes the row ``key`` was evaluated on in ``split``."""
+    lines = (out / "eval" / key / f"{split}.jsonl").read_text().splitlines()[:episodes]
+    return [float(json.loads(line)[metric]) for line in lines]
+
+
+def paired_table(out: Path, episodes: int) -> str:
+    """SCoA's goal progress minus each gate's, episode by episode (the same episodes, the same checkpoint), with
+    the 95 % interval of the mean difference (:func:`moca_sim.eval.metrics.paired_difference`)."""
+    from moca_sim.eval.metrics import paired_difference
+
+    label = {row.key: row.label for row in ROWS}
+    lines = ["| SCoA's GP minus the row's (m, mean [95 % interval]) | " + " | ".join(SPLITS) + " |",
+             "|---|" + "---:|" * len(SPLITS)]
+    for key, others in PAIRED:
+        for other in others:
+            cells = []
+            for split in SPLITS:
+                mean, low, high = paired_difference(episode_values(out, key, split, episodes),
+                                                    episode_values(out, other, split, episodes))
+                cells.append(f"{mean:+.2f} [{low:+.2f}, {high:+.2f}]")
+            lines.append(f"| {label[key]} − {label[other]} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 def write_docs(docs: Path, text: str) -> None:
     """Put ``text`` between this tool's markers in ``docs`` (appended as a new section the first time)."""
     doc_sections.write_section(docs, text, BEGIN, END, "## The asking agent: SCoA and its baselines (issue 16)")
@@ -292,7 +322,9 @@ def main(argv: list[str] | None = None) -> str:
               "oracle-free validation goal progress on valid_seen, in the training column); each random gate asks at "
               f"SCoA's rate in the same setting ({rates}). The rows marked \"oracle at test\" let the oracle answer "
               "every question: there the gates differ in when they ask for information the agent lacks.")
-    text = legend + "\n\n" + table(results, out, args.config, args.detector, nav_out)
+    text = (legend + "\n\n" + table(results, out, args.config, args.detector, nav_out) + "\n\n"
+            + "SCoA against the gates on the same episodes and checkpoint (a positive interval: SCoA goes further):"
+            + "\n\n" + paired_table(out, args.episodes))
     (out / "table.md").write_text(text + "\n")
     (out / "results.json").write_text(json.dumps(results, indent=1) + "\n")
     if not args.no_docs:

@@ -29,6 +29,26 @@ if TYPE_CHECKING:
 Cell = tuple[int, int]
 
 
+def paired_difference(a: Sequence[float], b: Sequence[float], level: float = 0.95) -> tuple[float, float, float]:
+    """The mean of ``a[k] − b[k]`` over episodes evaluated by two agents on the same episodes, with its Student-t
+    interval at ``level``: ``(mean, low, high)``. Pairing removes what the episodes share (an easy house is easy
+    for both), so it separates two agents that unpaired intervals would not. Sequences of different or fewer
+    than two lengths, and a ``level`` outside (0, 1), raise :class:`InvalidValueError` naming the value."""
+    from scipy.stats import t as student_t
+
+    if len(a) != len(b):
+        raise InvalidValueError(f"paired values need the same episodes, got {len(a)} and {len(b)} values")
+    if len(a) < 2:
+        raise InvalidValueError(f"an interval needs at least 2 paired episodes, got {len(a)}")
+    if not 0.0 < level < 1.0:
+        raise InvalidValueError(f"level must be in (0, 1), got {level!r}")
+    d = [float(x) - float(y) for x, y in zip(a, b)]
+    mean = sum(d) / len(d)
+    sd = math.sqrt(sum((x - mean) ** 2 for x in d) / (len(d) - 1))
+    half = float(student_t.ppf(0.5 + level / 2, len(d) - 1)) * sd / math.sqrt(len(d))
+    return mean, mean - half, mean + half
+
+
 def path_weight(expert_length: int, steps: int) -> float:
     """ALFRED's path-length weight ``min(1, L*/t)`` (``t`` taken as at least 1)."""
     return min(1.0, expert_length / max(steps, 1))

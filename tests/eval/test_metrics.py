@@ -11,6 +11,7 @@ from moca_sim.eval.metrics import (
     geodesic_distances,
     path_fidelity,
     navigation_metrics,
+    paired_difference,
     path_weight,
     summarize,
     summarize_navigation,
@@ -152,6 +153,22 @@ def test_wilson_interval_is_exact_at_the_ends_and_symmetric():
 def test_wilson_interval_refuses_bad_input(successes, n, z, named):
     with pytest.raises(InvalidValueError, match=named):
         wilson_interval(successes, n, z)
+
+
+def test_the_paired_difference_is_the_mean_difference_with_its_t_interval():
+    # d = (2, 0, 1): mean 1, sd 1, t(0.975, 2 dof) = 4.302653, half-width 4.302653 / sqrt(3) = 2.484138
+    mean, low, high = paired_difference([3, 1, 2], [1, 1, 1])
+    assert (mean, low, high) == pytest.approx((1.0, -1.484138, 3.484138), abs=1e-6)
+    # what the episodes share cancels: the same gap on hard and easy episodes is certain
+    assert paired_difference([0.5, 3.5, 1.5], [0.0, 3.0, 1.0]) == pytest.approx((0.5, 0.5, 0.5))
+    assert paired_difference([3, 1, 2], [1, 1, 1], level=0.5)[2] < high
+
+
+@pytest.mark.parametrize(("a", "b", "level", "named"), [([1, 2], [1], 0.95, "2 and 1"), ([1], [2], 0.95, "got 1"),
+                                                        ([1, 2], [2, 1], 1.0, "level")])
+def test_the_paired_difference_refuses_bad_input(a, b, level, named):
+    with pytest.raises(InvalidValueError, match=named):
+        paired_difference(a, b, level)
 
 
 def test_summary_interval_survives_json():

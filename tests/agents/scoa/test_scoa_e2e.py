@@ -191,6 +191,25 @@ def test_the_results_tool_writes_and_replaces_its_docs_section(tmp_path):
     assert page.count(tool.BEGIN) == 1 and "second" in page and "first" not in page and "other section" in page
 
 
+def test_the_results_tool_pairs_scoa_with_each_gate_on_the_same_episodes(tmp_path):
+    import json
+
+    tool = _results_tool()
+    gp = {"scoa": [1.0, 3.0, 2.0], "scoa_oracle": [2.0, 2.0, 2.0]}
+    for key in {k for _, others in tool.PAIRED for k in others} | set(gp):
+        for split in tool.SPLITS:
+            path = tmp_path / "eval" / key / f"{split}.jsonl"
+            path.parent.mkdir(parents=True, exist_ok=True)
+            values = gp.get(key, [0.5, 2.5, 1.5])  # every gate 0.5 m short of SCoA on each episode
+            path.write_text("".join(json.dumps({"goal_progress": v}) + "\n" for v in values + [9.0]))
+    lines = tool.paired_table(tmp_path, episodes=3).splitlines()
+    assert len(lines) == 2 + sum(len(others) for _, others in tool.PAIRED)
+    assert lines[2].startswith("| SCoA (self-Q&A, no oracle) − Never ask |")
+    assert lines[2].count("+0.50 [+0.50, +0.50]") == 2  # a constant difference: the episodes' spread cancels
+    oracle_never = next(line for line in lines if line.startswith("| SCoA, oracle at test − Never ask"))
+    assert "+0.50 [" in oracle_never and "+0.50 [+0.50" not in oracle_never  # (2,2,2) − (0.5,2.5,1.5) varies
+
+
 def _diagnose_tool():
     spec = importlib.util.spec_from_file_location("diagnose_scoa", ROOT / "tools" / "diagnose_scoa.py")
     tool = importlib.util.module_from_spec(spec)
