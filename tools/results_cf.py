@@ -9,6 +9,8 @@ seed ``--seed`` of each split by ``tools/results_nav.py``'s resumable evaluation
 All rows use R2R-like route instructions (``instruction_style="route"``), which the speaker writes, and student
 forcing (the policy walks its own sampled actions, labelled by the teacher): on these houses teacher-forced Seq2Seq
 does not beat the random floor on valid_unseen goal progress (``tools/results_nav.py``'s table), student-forced does.
+Below the table, each row's goal progress against its regime's baseline, paired over the same episodes, and the
+change of the seen–unseen gap, each with its 95 % interval.
 
 Everything resumes, on this machine and the next: two trainings run at a time (``--jobs``; the augmented rows wait
 for the speaker), a trainer continues from its checkpoint and is skipped once its ``metrics.json`` exists, and
@@ -31,9 +33,11 @@ import shlex
 import sys
 from pathlib import Path
 
+import numpy as np
+
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import doc_sections  # noqa: E402
-from results_nav import COLUMNS, SPLITS, Row, evaluate_row  # noqa: E402
+from results_nav import COLUMNS, SPLITS, Row, episode_values, evaluate_row  # noqa: E402
 from run_records import Training, add_arguments, open_records, positive, run_trainings  # noqa: E402
 
 SPEAKER = "speaker"
@@ -104,6 +108,37 @@ def note(results: dict) -> str:
     return "; ".join(parts) + "."
 
 
+def gap_change(seen: tuple[list[float], list[float]], unseen: tuple[list[float], list[float]], z: float = 1.96
+               ) -> tuple[float, float, float]:
+    """How much a row changes the seen–unseen gap against its baseline, ``(row − baseline on seen) − (row −
+    baseline on unseen)`` (negative: narrower), from each split's (row, baseline) values on the same episodes,
+    with its normal interval at ``z`` (each split's difference paired, the two splits independent)."""
+    d_seen, d_unseen = (np.subtract(row, base) for row, base in (seen, unseen))
+    change = float(d_seen.mean() - d_unseen.mean())
+    half = z * float(np.sqrt(d_seen.var(ddof=1) / len(d_seen) + d_unseen.var(ddof=1) / len(d_unseen)))
+    return change, change - half, change + half
+
+
+def paired_table(out: Path, episodes: int) -> str:
+    """Each row's goal progress minus its regime's baseline's on the same episodes of each split (mean and 95 %
+    interval, :func:`moca_sim.eval.metrics.paired_difference`) and the change of the seen–unseen gap."""
+    from moca_sim.eval.metrics import paired_difference
+
+    lines = ["| GP minus the regime's baseline (m, mean [95 % interval]) | valid_seen | valid_unseen | gap change |",
+             "|---|---:|---:|---:|"]
+    for regime in ("IL", "IL+RL"):
+        base = next(row for row in ROWS if row.label == f"{regime} baseline")
+        for row in ROWS:
+            if not row.label.startswith(regime + " +"):
+                continue
+            pairs = {s: (episode_values(out, row.run, s, episodes), episode_values(out, base.run, s, episodes))
+                     for s in SPLITS}
+            cells = ["{:+.2f} [{:+.2f}, {:+.2f}]".format(*paired_difference(*pairs[s])) for s in SPLITS]
+            cells.append("{:+.2f} [{:+.2f}, {:+.2f}]".format(*gap_change(pairs["valid_seen"], pairs["valid_unseen"])))
+            lines.append(f"| {row.label} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 def write_section(path: Path, text: str) -> None:
     """Put ``text`` between this tool's markers in ``path`` (appended with them the first time), atomically."""
     doc_sections.write_section(path, text, BEGIN, END,
@@ -142,7 +177,9 @@ def main(argv: list[str] | None = None) -> str:
               f"(`{shlex.join(['moca-sim', *cmds[SPEAKER][1:]])}`): BLEU-4 "
               f"{speaker['valid_seen_bleu4']:.3f} seen / {speaker['valid_unseen_bleu4']:.3f} unseen, CIDEr-D "
               f"{speaker['valid_seen_cider']:.3f} / {speaker['valid_unseen_cider']:.3f}.")
-    text = legend + "\n\n" + table(results, out, cmds) + "\n\n" + note(results)
+    text = (legend + "\n\n" + table(results, out, cmds) + "\n\n" + note(results) + "\n\n"
+            + "Each row against its regime's baseline on the same episodes (gap change: the row's seen–unseen GP gap "
+            + "minus the baseline's; negative: narrower):\n\n" + paired_table(out, args.episodes))
     (out / "table.md").write_text(text + "\n")
     (out / "results.json").write_text(json.dumps(results, indent=1) + "\n")
     if not args.no_docs:

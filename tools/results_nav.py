@@ -113,6 +113,13 @@ def _policy(row: Row, out: Path, env):
     return agent_for(out / "runs" / row.run / runs.CHECKPOINT)
 
 
+def episode_values(out: Path, key: str, split: str, episodes: int, metric: str = "goal_progress") -> list[float]:
+    """``metric`` of the first ``episodes`` episodes of ``split`` in the evaluation folder ``out/eval/<key>`` (the
+    ``.jsonl`` each tool's ``evaluate_row`` writes)."""
+    lines = (out / "eval" / key / f"{split}.jsonl").read_text().splitlines()[:episodes]
+    return [float(json.loads(line)[metric]) for line in lines]
+
+
 def evaluate_row(row: Row, out: Path, config: str, split: str, episodes: int, seed: int,
                  records: Path | None = None) -> dict:
     """The row's summary on ``split``, evaluating only the episodes its ``.jsonl`` does not hold yet (each one

@@ -237,12 +237,6 @@ PAIRED = (("scoa", ("never", "random", "always", "confusion")),
           ("scoa_oracle", ("never", "random_oracle", "always_oracle", "confusion_oracle")))
 
 
-def episode_values(out: Path, key: str, split: str, episodes: int, metric: str = "goal_progress") -> list[float]:
-    """``metric`` of the first ``episodes`` episodes the row ``key`` was evaluated on in ``split``."""
-    lines = (out / "eval" / key / f"{split}.jsonl").read_text().splitlines()[:episodes]
-    return [float(json.loads(line)[metric]) for line in lines]
-
-
 def paired_table(out: Path, episodes: int) -> str:
     """SCoA's goal progress minus each gate's, episode by episode (the same episodes, the same checkpoint), with
     the 95 % interval of the mean difference (:func:`moca_sim.eval.metrics.paired_difference`)."""
@@ -255,8 +249,8 @@ def paired_table(out: Path, episodes: int) -> str:
         for other in others:
             cells = []
             for split in SPLITS:
-                mean, low, high = paired_difference(episode_values(out, key, split, episodes),
-                                                    episode_values(out, other, split, episodes))
+                mean, low, high = paired_difference(results_nav.episode_values(out, key, split, episodes),
+                                                    results_nav.episode_values(out, other, split, episodes))
                 cells.append(f"{mean:+.2f} [{low:+.2f}, {high:+.2f}]")
             lines.append(f"| {label[key]} − {label[other]} | " + " | ".join(cells) + " |")
     return "\n".join(lines)

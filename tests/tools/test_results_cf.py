@@ -40,3 +40,30 @@ def test_the_note_names_the_row_that_narrows_the_gap_most():
     text = results_cf.note(results)
     assert "IL: + re-rendered counterfactuals narrows the SR gap most, 0.30 -> 0.10" in text
     assert "IL+RL: + counterfactual interpolation narrows the SR gap most, 0.30 -> 0.10" in text
+
+
+def test_the_gap_change_is_the_seen_gain_minus_the_unseen_gain_with_its_interval():
+    import pytest
+
+    # seen: the row gains (1, 1, 1) over the baseline; unseen (2, 3, 4): the gap narrows by 2
+    change, low, high = results_cf.gap_change(([2, 3, 4], [1, 2, 3]), ([2, 3, 4], [0, 0, 0]))
+    assert change == pytest.approx(-2.0)
+    # half-width 1.96 * sqrt(0 / 3 + 1 / 3): the seen gains do not vary, the unseen ones have variance 1
+    assert (low, high) == pytest.approx((-2.0 - 1.96 / 3 ** 0.5, -2.0 + 1.96 / 3 ** 0.5))
+
+
+def test_the_paired_table_has_every_variant_against_its_regimes_baseline(tmp_path):
+    import json
+
+    for row in results_cf.ROWS:
+        gain = 0.0 if "baseline" in row.label else 0.5
+        for split in results_cf.SPLITS:
+            unseen_gain = gain * (2 if split == "valid_unseen" else 1)
+            path = tmp_path / "eval" / row.run / f"{split}.jsonl"
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text("".join(json.dumps({"goal_progress": v + unseen_gain}) + "\n" for v in (0.0, 1.0, 3.0)))
+    lines = results_cf.paired_table(tmp_path, episodes=3).splitlines()
+    assert len(lines) == 2 + 6 and lines[2].startswith("| IL + speaker augmentation |")
+    # every variant: +0.50 on seen, +1.00 on unseen, the gap 0.50 narrower, exactly (constant differences)
+    assert all(line.endswith("| +0.50 [+0.50, +0.50] | +1.00 [+1.00, +1.00] | -0.50 [-0.50, -0.50] |")
+               for line in lines[2:])
