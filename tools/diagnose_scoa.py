@@ -39,6 +39,7 @@ from agents.scoa.agent import evaluate_episode, load_scoa, trained_env  # noqa: 
 from agents.scoa.baselines import Gate  # noqa: E402
 from agents.scoa.config import config_from_dict  # noqa: E402
 from agents.scoa.episode import EpisodeMode, run_episode  # noqa: E402
+from agents.scoa.policy import yes_probability  # noqa: E402
 from agents.scoa.train import top_confirmed  # noqa: E402
 from agents.scoa.weta import ASK, pseudo_label, relative_label  # noqa: E402
 from moca_sim.data.splits import SPLITS  # noqa: E402
@@ -70,8 +71,7 @@ def confirmed_shares(steps: list[dict]) -> dict:
     yes, said = [], []
     for s in scored:
         alpha_q, i = s["alpha_q"][0].detach(), int(s["alpha_q"][0].argmax())
-        odds = float(alpha_q[i]) * int(s["valid"][0].sum())
-        yes.append(odds / (odds + 1))
+        yes.append(yes_probability(float(alpha_q[i]), int(s["valid"][0].sum())))
         said.append(bool(s["confirmed"][0, i]))
     return {"steps": len(scored), "answer_top_confirmed": top_a, "question_top_confirmed": top_q,
             "confirmed_share": base, "self_answer_auc": auc(np.array(yes), np.array(said))}

@@ -40,7 +40,7 @@ from agents.scoa.env import (
     target_class,
     walk_metrics,
 )
-from agents.scoa.policy import ScoaPolicy
+from agents.scoa.policy import ScoaPolicy, yes_probability
 from agents.scoa.wata import best_question
 from agents.scoa.weta import ASK, normalised_entropy
 from moca_sim.errors import InvalidValueError, check_choice
@@ -172,8 +172,7 @@ def run_episode(env: gymnasium.Env, policy: ScoaPolicy, views: DetectorViews, se
                 else:
                     s = policy.self_answer(alpha_q[:, i].detach(), len(cands))
                     if ask_value > 0.5:
-                        odds = float(alpha_q[0, i].detach()) * len(cands)
-                        yes_p, self_answered = odds / (odds + 1), True
+                        yes_p, self_answered = yes_probability(float(alpha_q[0, i].detach()), len(cands)), True
                         answer = "Yes." if yes_p >= 0.5 else "No."
                 h = policy.ask_with(h, ask, d[:, i], s)
                 if ask_value > 0.5:

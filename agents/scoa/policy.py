@@ -75,6 +75,13 @@ class ScoaPolicyConfig:
         return asdict(self) | {k: list(getattr(self, k)) for k in ("patches", "yes_ids", "no_ids")}
 
 
+def yes_probability(score, n_valid: int):
+    """The self-answer's probability of yes from the chosen question's score ``α`` (a tensor or a float) among
+    ``n_valid`` candidates: the score read as odds against a uniform one, ``p = n α / (n α + 1)``."""
+    odds = score * n_valid
+    return odds / (odds + 1)
+
+
 class ScoaPolicy(nn.Module):
     """π_θ = {π_φ (WeTA), π_κ (WaTA), π_μ (navigation)} and the critic (see the module doc)."""
 
@@ -148,8 +155,7 @@ class ScoaPolicy(nn.Module):
         """The self-answer embedding (B, d_l) standing in for the oracle's: :meth:`answer_embedding` of the question
         score read as odds against a uniform score, ``p = n α / (n α + 1)`` (``p`` = ½ when the score is uniform
         over the ``n`` candidates, towards 1 the more it stands out)."""
-        odds = score * n_valid
-        return self.answer_embedding(odds / (odds + 1))
+        return self.answer_embedding(yes_probability(score, n_valid))
 
     # --- the step ------------------------------------------------------------------------------
     def ask_with(self, h: torch.Tensor, ask: torch.Tensor, question: torch.Tensor, answer: torch.Tensor
