@@ -95,19 +95,6 @@ def table(results: dict, out: Path, cmds: dict) -> str:
     return "\n".join(lines)
 
 
-def note(results: dict) -> str:
-    """Which row narrows the seen–unseen success gap most against its regime's baseline, with the numbers."""
-    parts = []
-    for regime in ("IL", "IL+RL"):
-        base = results[f"{regime} baseline"]
-        others = [row.label for row in ROWS if row.label.startswith(regime + " +")]
-        best = min(others, key=lambda label: _gap(results[label], "success"))
-        parts.append(f"{regime}: {best[len(regime) + 1:]} narrows the SR gap most, {_gap(base, 'success'):.2f} -> "
-                     f"{_gap(results[best], 'success'):.2f} (unseen SR {base['valid_unseen']['success']:.2f} -> "
-                     f"{results[best]['valid_unseen']['success']:.2f})")
-    return "; ".join(parts) + "."
-
-
 def gap_change(seen: tuple[list[float], list[float]], unseen: tuple[list[float], list[float]], z: float = 1.96
                ) -> tuple[float, float, float]:
     """How much a row changes the seen–unseen gap against its baseline, ``(row − baseline on seen) − (row −
@@ -119,24 +106,58 @@ def gap_change(seen: tuple[list[float], list[float]], unseen: tuple[list[float],
     return change, change - half, change + half
 
 
-def paired_table(out: Path, episodes: int) -> str:
-    """Each row's goal progress minus its regime's baseline's on the same episodes of each split (mean and 95 %
-    interval, :func:`moca_sim.eval.metrics.paired_difference`) and the change of the seen–unseen gap."""
+def paired_rows(out: Path, episodes: int) -> dict[str, dict]:
+    """Each variant's goal progress against its regime's baseline on the same episodes, by label: ``regime``,
+    per split the paired difference (mean, 95 % interval; :func:`moca_sim.eval.metrics.paired_difference`) and
+    ``gap``, the change of the seen–unseen gap (:func:`gap_change`)."""
     from moca_sim.eval.metrics import paired_difference
 
-    lines = ["| GP minus the regime's baseline (m, mean [95 % interval]) | valid_seen | valid_unseen | gap change |",
-             "|---|---:|---:|---:|"]
+    rows = {}
     for regime in ("IL", "IL+RL"):
         base = next(row for row in ROWS if row.label == f"{regime} baseline")
         for row in ROWS:
-            if not row.label.startswith(regime + " +"):
-                continue
-            pairs = {s: (episode_values(out, row.run, s, episodes), episode_values(out, base.run, s, episodes))
-                     for s in SPLITS}
-            cells = ["{:+.2f} [{:+.2f}, {:+.2f}]".format(*paired_difference(*pairs[s])) for s in SPLITS]
-            cells.append("{:+.2f} [{:+.2f}, {:+.2f}]".format(*gap_change(pairs["valid_seen"], pairs["valid_unseen"])))
-            lines.append(f"| {row.label} | " + " | ".join(cells) + " |")
+            if row.label.startswith(regime + " +"):
+                pairs = {s: (episode_values(out, row.run, s, episodes), episode_values(out, base.run, s, episodes))
+                         for s in SPLITS}
+                rows[row.label] = {"regime": regime, "gap": gap_change(pairs["valid_seen"], pairs["valid_unseen"])} | {
+                    s: paired_difference(*pairs[s]) for s in SPLITS}
+    return rows
+
+
+def _interval(values: tuple[float, float, float]) -> str:
+    return "{:+.2f} [{:+.2f}, {:+.2f}]".format(*values)
+
+
+def paired_table(paired: dict[str, dict]) -> str:
+    """:func:`paired_rows` as a markdown table."""
+    lines = ["| GP minus the regime's baseline (m, mean [95 % interval]) | valid_seen | valid_unseen | gap change |",
+             "|---|---:|---:|---:|"]
+    lines += [f"| {label} | " + " | ".join(_interval(r[k]) for k in (*SPLITS, "gap")) + " |"
+              for label, r in paired.items()]
     return "\n".join(lines)
+
+
+def note(paired: dict[str, dict]) -> str:
+    """Which variant narrows the seen–unseen goal-progress gap most in each regime, read from the paired gap
+    change: named as narrowing only where the gap shrinks, with a word where its interval holds 0; then the
+    variants that raise goal progress on both splits (both intervals above 0)."""
+    parts = []
+    for regime in ("IL", "IL+RL"):
+        rows = {label: r for label, r in paired.items() if r["regime"] == regime}
+        best = min(rows, key=lambda label: rows[label]["gap"][0])
+        change = rows[best]["gap"]
+        variant = best[len(regime) + 1:]
+        if change[0] >= 0:
+            text = f"no variant narrows the GP gap (the smallest change, {variant}: {_interval(change)} m)"
+        else:
+            text = f"{variant} narrows the GP gap most, by {-change[0]:.2f} m ({_interval(change)})"
+            if change[2] >= 0:
+                text += ", an interval that holds 0"
+        both = [label[len(regime) + 1:] for label, r in rows.items() if all(r[s][1] > 0 for s in SPLITS)]
+        text += "; " + (f"raising GP on both splits: {', '.join(both)}" if both else
+                        "none raises GP on both splits beyond its interval")
+        parts.append(f"{regime}: {text}")
+    return ". ".join(parts) + "."
 
 
 def write_section(path: Path, text: str) -> None:
@@ -177,9 +198,10 @@ def main(argv: list[str] | None = None) -> str:
               f"(`{shlex.join(['moca-sim', *cmds[SPEAKER][1:]])}`): BLEU-4 "
               f"{speaker['valid_seen_bleu4']:.3f} seen / {speaker['valid_unseen_bleu4']:.3f} unseen, CIDEr-D "
               f"{speaker['valid_seen_cider']:.3f} / {speaker['valid_unseen_cider']:.3f}.")
-    text = (legend + "\n\n" + table(results, out, cmds) + "\n\n" + note(results) + "\n\n"
+    paired = paired_rows(out, args.episodes)
+    text = (legend + "\n\n" + table(results, out, cmds) + "\n\n"
             + "Each row against its regime's baseline on the same episodes (gap change: the row's seen–unseen GP gap "
-            + "minus the baseline's; negative: narrower):\n\n" + paired_table(out, args.episodes))
+            + "minus the baseline's; negative: narrower):\n\n" + paired_table(paired) + "\n\n" + note(paired))
     (out / "table.md").write_text(text + "\n")
     (out / "results.json").write_text(json.dumps(results, indent=1) + "\n")
     if not args.no_docs:

@@ -1,5 +1,6 @@
 """The asking-agent results table (issue 16): SCoA, its gates' baselines (never, random at SCoA's rate, always,
-model confusion), its ablations without L_WeTA and L_WaTA, and #10's Seq2Seq and vision-only agents, on valid_seen
+model confusion), its ablations without L_WeTA and L_WaTA, SCoA's imitation phase alone (its training stopped where
+RL begins, with its own never and random gates), and #10's Seq2Seq and vision-only agents, on valid_seen
 and valid_unseen houses of MocaSim/VDN-v0; written to ``table.md`` and to its own section of ``docs/results.md``.
 
 Each trained row is one ``moca-sim train`` command (listed in the table); the two rows of #10 are
@@ -51,7 +52,8 @@ BEGIN, END = "<!-- results_scoa.py: begin -->", "<!-- results_scoa.py: end -->"
 @dataclass(frozen=True)
 class Row:
     """A line of the table: label, evaluation folder ``key``, run folder, ``moca-sim train`` arguments, and for
-    SCoA checkpoints the gate, the answers and whether the oracle is there at test."""
+    SCoA checkpoints the gate, the answers, whether the oracle is there at test and, for a random gate, the key of
+    the learned-gate row whose measured asking rate it asks at (``rate_from``)."""
 
     label: str
     key: str
@@ -60,32 +62,41 @@ class Row:
     gate: str | None = None
     answers: str = "self"
     oracle: bool = False
+    rate_from: str | None = None
 
 
 SCOA = ("scoa",)
+SCOA_IL = ("scoa", "--imitation-only")
 ROWS: tuple[Row, ...] = (
     Row("Seq2Seq student forcing, vision only (#10)", "il_student_vision", "il_student_vision",
         ("nav-il", "--forcing", "student", "--modality", "vision")),
     Row("Seq2Seq student forcing (#10)", "il_student", "il_student", ("nav-il", "--forcing", "student")),
     Row("Never ask", "never", "scoa", SCOA, gate="never"),
-    Row("Random ask (at SCoA's rate)", "random", "scoa", SCOA, gate="random"),
+    Row("Random ask (at SCoA's rate)", "random", "scoa", SCOA, gate="random", rate_from="scoa"),
     Row("Always ask", "always", "scoa", SCOA, gate="always"),
     Row("Model confusion (top two within 0.1)", "confusion", "scoa", SCOA, gate="confusion"),
     Row("SCoA without L_WeTA", "no_weta", "scoa_no_weta", ("scoa", "--no-weta-loss"), gate="learned"),
     Row("SCoA without L_WaTA", "no_wata", "scoa_no_wata", ("scoa", "--no-wata-loss"), gate="learned"),
     Row("SCoA (self-Q&A, no oracle)", "scoa", "scoa", SCOA, gate="learned"),
     Row("Random ask, oracle at test (at SCoA's rate with it)", "random_oracle", "scoa", SCOA, gate="random",
-        answers="oracle", oracle=True),
+        answers="oracle", oracle=True, rate_from="scoa_oracle"),
     Row("Always ask, oracle at test", "always_oracle", "scoa", SCOA, gate="always", answers="oracle", oracle=True),
     Row("Model confusion, oracle at test", "confusion_oracle", "scoa", SCOA, gate="confusion", answers="oracle",
         oracle=True),
     Row("SCoA, oracle at test", "scoa_oracle", "scoa", SCOA, gate="learned", answers="oracle", oracle=True),
+    Row("SCoA imitation only: never ask", "il_never", "scoa_il", SCOA_IL, gate="never"),
+    Row("SCoA imitation only: random ask (at its rate)", "il_random", "scoa_il", SCOA_IL, gate="random",
+        rate_from="il_scoa"),
+    Row("SCoA imitation only (self-Q&A, no oracle)", "il_scoa", "scoa_il", SCOA_IL, gate="learned"),
+    Row("SCoA imitation only: random ask, oracle at test (at its rate with it)", "il_random_oracle", "scoa_il",
+        SCOA_IL, gate="random", answers="oracle", oracle=True, rate_from="il_scoa_oracle"),
+    Row("SCoA imitation only, oracle at test", "il_scoa_oracle", "scoa_il", SCOA_IL, gate="learned",
+        answers="oracle", oracle=True),
 )
 
 
-#: The SCoA rows, oracle-free and with the oracle at test (their measured asking rates set the random gates').
-SCOA_ROW = next(r for r in ROWS if r.key == "scoa")
-SCOA_ORACLE_ROW = next(r for r in ROWS if r.key == "scoa_oracle")
+#: The rows by evaluation key.
+BY_KEY = {row.key: row for row in ROWS}
 
 
 def _cli(*args: str) -> list[str]:
@@ -234,7 +245,8 @@ def table(results: dict, out: Path, config: str, detector: str | None, nav_out: 
 
 #: SCoA's rows against the gates evaluated on the same checkpoint and episodes: (SCoA row key, the others' keys).
 PAIRED = (("scoa", ("never", "random", "always", "confusion")),
-          ("scoa_oracle", ("never", "random_oracle", "always_oracle", "confusion_oracle")))
+          ("scoa_oracle", ("never", "random_oracle", "always_oracle", "confusion_oracle")),
+          ("il_scoa", ("il_never", "il_random")), ("il_scoa_oracle", ("il_never", "il_random_oracle")))
 
 
 def paired_table(out: Path, episodes: int) -> str:
@@ -242,7 +254,6 @@ def paired_table(out: Path, episodes: int) -> str:
     the 95 % interval of the mean difference (:func:`moca_sim.eval.metrics.paired_difference`)."""
     from moca_sim.eval.metrics import paired_difference
 
-    label = {row.key: row.label for row in ROWS}
     lines = ["| SCoA's GP minus the row's (m, mean [95 % interval]) | " + " | ".join(SPLITS) + " |",
              "|---|" + "---:|" * len(SPLITS)]
     for key, others in PAIRED:
@@ -252,7 +263,7 @@ def paired_table(out: Path, episodes: int) -> str:
                 mean, low, high = paired_difference(results_nav.episode_values(out, key, split, episodes),
                                                     results_nav.episode_values(out, other, split, episodes))
                 cells.append(f"{mean:+.2f} [{low:+.2f}, {high:+.2f}]")
-            lines.append(f"| {label[key]} − {label[other]} | " + " | ".join(cells) + " |")
+            lines.append(f"| {BY_KEY[key].label} − {BY_KEY[other].label} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
@@ -300,21 +311,21 @@ def main(argv: list[str] | None = None) -> str:
     order = sorted(ROWS, key=lambda r: r.gate == "random")  # the random gates need SCoA's measured rates
     for row in order:
         results[row.label] = {}
-        rate_row = SCOA_ORACLE_ROW if row.oracle else SCOA_ROW
         for split in SPLITS:
-            rate = results[rate_row.label][split]["asking_rate"] if row.gate == "random" else None
+            rate = results[BY_KEY[row.rate_from].label][split]["asking_rate"] if row.gate == "random" else None
             results[row.label][split] = evaluate_row(row, out, split, args.rooms, args.episodes, args.seed, rate,
                                                      nav_out, records)
         print(row.label, {s: round(results[row.label][s]["goal_progress"], 3) for s in SPLITS}, flush=True)
-    rates = "; ".join(f"{name}: " + ", ".join(f"{s} {results[r.label][s]['asking_rate']:.2f}" for s in SPLITS)
-                      for name, r in (("oracle-free", SCOA_ROW), ("with the oracle", SCOA_ORACLE_ROW)))
+    rates = "; ".join(f"{BY_KEY[r.rate_from].label}: " + ", ".join(
+        f"{s} {results[BY_KEY[r.rate_from].label][s]['asking_rate']:.2f}" for s in SPLITS) for r in ROWS if r.rate_from)
     legend = (f"{args.episodes} episodes per split (seed {args.seed}) in {args.rooms}-room houses, trainers' --config "
               f"{args.config}. GP: goal progress (m), SR/OSR: (oracle) success rate, SPL; Q/ep: questions per "
               "episode; ask rate: questions per decision; closer: the share of questions after which the agent "
               "was closer to the goal by the next question (or the end) than when it asked (SCoA's Fig. 4). SCoA "
               "rows run oracle-free with self-answers unless marked, from each run's best.pt (the update of its best "
               "oracle-free validation goal progress on valid_seen, in the training column); each random gate asks at "
-              f"SCoA's rate in the same setting ({rates}). The rows marked \"oracle at test\" let the oracle answer "
+              f"its learned gate's rate in the same setting ({rates}). The imitation-only rows are SCoA's training "
+              "stopped where its RL phase begins. The rows marked \"oracle at test\" let the oracle answer "
               "every question: there the gates differ in when they ask for information the agent lacks.")
     text = (legend + "\n\n" + table(results, out, args.config, args.detector, nav_out) + "\n\n"
             + "SCoA against the gates on the same episodes and checkpoint (a positive interval: SCoA goes further):"

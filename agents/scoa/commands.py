@@ -34,6 +34,9 @@ def _arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-weta-loss", action="store_true", help="train without L_WeTA (the ablation)")
     p.add_argument("--no-wata-loss", action="store_true", help="train without L_WaTA (the ablation)")
     p.add_argument("--max-updates", type=int, default=None, help="stop after this many updates in all")
+    p.add_argument("--imitation-only", action="store_true",
+                   help="stop where the RL phase would begin (--max-updates the config's il_updates): the run is the "
+                   "imitation prefix of the full training")
     p.add_argument("--restart", action="store_true", help="start afresh instead of resuming a checkpoint in --out")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
@@ -41,10 +44,16 @@ def _arguments(p: argparse.ArgumentParser) -> None:
 def _run(args: argparse.Namespace) -> int:
     from agents.scoa.config import CONFIGS
     from agents.scoa.train import train_scoa, with_overrides
+    from moca_sim.errors import InvalidValueError
 
-    config = with_overrides(CONFIGS[args.config], split=args.split, detector=args.detector,
+    config = CONFIGS[args.config]
+    if args.imitation_only and args.max_updates is not None:
+        raise InvalidValueError(f"--imitation-only stops at the config's il_updates ({config.il_updates}); "
+                                f"drop --max-updates {args.max_updates} or --imitation-only")
+    max_updates = config.il_updates if args.imitation_only else args.max_updates
+    config = with_overrides(config, split=args.split, detector=args.detector,
                             question_penalty=args.question_penalty, train_gate=args.train_gate, forcing=args.forcing,
-                            rl_lr=args.rl_lr, max_updates=args.max_updates,
+                            rl_lr=args.rl_lr, max_updates=max_updates,
                             weta_loss=False if args.no_weta_loss else None,
                             wata_loss=False if args.no_wata_loss else None)
     metrics = train_scoa(args.out, config, resume=not args.restart, progress=not args.quiet)

@@ -30,18 +30,6 @@ def test_the_section_is_written_once_and_replaced(tmp_path):
     assert text.count(results_cf.BEGIN) == 1
 
 
-def test_the_note_names_the_row_that_narrows_the_gap_most():
-    def r(seen, unseen):
-        return {"valid_seen": {"success": seen}, "valid_unseen": {"success": unseen}}
-
-    results = {row.label: r(0.6, 0.3) for row in results_cf.ROWS}
-    results["IL + re-rendered counterfactuals"] = r(0.6, 0.5)
-    results["IL+RL + counterfactual interpolation"] = r(0.7, 0.6)
-    text = results_cf.note(results)
-    assert "IL: + re-rendered counterfactuals narrows the SR gap most, 0.30 -> 0.10" in text
-    assert "IL+RL: + counterfactual interpolation narrows the SR gap most, 0.30 -> 0.10" in text
-
-
 def test_the_gap_change_is_the_seen_gain_minus_the_unseen_gain_with_its_interval():
     import pytest
 
@@ -52,18 +40,40 @@ def test_the_gap_change_is_the_seen_gain_minus_the_unseen_gain_with_its_interval
     assert (low, high) == pytest.approx((-2.0 - 1.96 / 3 ** 0.5, -2.0 + 1.96 / 3 ** 0.5))
 
 
-def test_the_paired_table_has_every_variant_against_its_regimes_baseline(tmp_path):
+def _write_episodes(out, gains):
+    """Evaluation records where each run's goal progress is (0, 1, 3) plus its (seen, unseen) gain (default 0), each a
+    number or one per episode."""
     import json
 
     for row in results_cf.ROWS:
-        gain = 0.0 if "baseline" in row.label else 0.5
-        for split in results_cf.SPLITS:
-            unseen_gain = gain * (2 if split == "valid_unseen" else 1)
-            path = tmp_path / "eval" / row.run / f"{split}.jsonl"
+        for split, gain in zip(results_cf.SPLITS, gains.get(row.label, (0.0, 0.0))):
+            path = out / "eval" / row.run / f"{split}.jsonl"
             path.parent.mkdir(parents=True, exist_ok=True)
-            path.write_text("".join(json.dumps({"goal_progress": v + unseen_gain}) + "\n" for v in (0.0, 1.0, 3.0)))
-    lines = results_cf.paired_table(tmp_path, episodes=3).splitlines()
+            per_episode = gain if isinstance(gain, tuple) else (gain,) * 3
+            path.write_text("".join(json.dumps({"goal_progress": v + g}) + "\n"
+                                    for v, g in zip((0.0, 1.0, 3.0), per_episode)))
+
+
+def test_the_paired_table_has_every_variant_against_its_regimes_baseline(tmp_path):
+    _write_episodes(tmp_path, {row.label: (0.5, 1.0) for row in results_cf.ROWS if "baseline" not in row.label})
+    lines = results_cf.paired_table(results_cf.paired_rows(tmp_path, episodes=3)).splitlines()
     assert len(lines) == 2 + 6 and lines[2].startswith("| IL + speaker augmentation |")
     # every variant: +0.50 on seen, +1.00 on unseen, the gap 0.50 narrower, exactly (constant differences)
     assert all(line.endswith("| +0.50 [+0.50, +0.50] | +1.00 [+1.00, +1.00] | -0.50 [-0.50, -0.50] |")
                for line in lines[2:])
+
+
+def test_the_note_names_a_narrowing_only_where_the_gap_shrinks(tmp_path):
+    _write_episodes(tmp_path, {
+        "IL + speaker augmentation": (0.5, 1.0),  # narrows by 0.5, exactly: both splits raised
+        "IL + re-rendered counterfactuals": (0.0, 0.2),  # narrows by 0.2
+        "IL + counterfactual interpolation": (1.0, 0.0),  # widens
+        "IL+RL + speaker augmentation": (0.3, 0.0),  # every IL+RL variant widens the gap
+        "IL+RL + re-rendered counterfactuals": (0.1, (-1.0, 1.0, 0.0)),  # widens by 0.1, unseen varies
+        "IL+RL + counterfactual interpolation": (0.2, -0.1),
+    })
+    text = results_cf.note(results_cf.paired_rows(tmp_path, episodes=3))
+    assert text.startswith("IL: + speaker augmentation narrows the GP gap most, by 0.50 m (-0.50 [-0.50, -0.50])")
+    assert "IL: " in text and "raising GP on both splits: + speaker augmentation." in text
+    assert "IL+RL: no variant narrows the GP gap (the smallest change, + re-rendered counterfactuals: +0.10 [" in text
+    assert text.endswith("none raises GP on both splits beyond its interval.")

@@ -50,6 +50,19 @@ def test_tiny_training_runs_imitation_then_a2c_and_writes_its_run(trained):
     assert json.loads((run / "metrics.json").read_text())["train_gate"] == "learned"
 
 
+def test_imitation_only_stops_where_the_rl_phase_begins(tmp_path, capsys):
+    from moca_sim.cli import main
+
+    assert main(["train", "scoa", "--config", "tiny", "--out", str(tmp_path / "il"), "--imitation-only",
+                 "--quiet"]) == 0
+    rows = list(csv.DictReader((tmp_path / "il" / "log.csv").open()))
+    assert len(rows) == TINY.il_updates and all(float(r["actor_loss"]) == 0.0 for r in rows)
+    capsys.readouterr()
+    assert main(["train", "scoa", "--config", "tiny", "--out", str(tmp_path / "x"), "--imitation-only",
+                 "--max-updates", "3"]) != 0
+    assert "drop --max-updates 3 or --imitation-only" in capsys.readouterr().err and not (tmp_path / "x").exists()
+
+
 def test_the_rl_phase_runs_at_its_own_rate_and_the_best_validation_is_kept(tmp_path):
     run = tmp_path / "validated"
     config = replace(TINY, valid_every=1, rl_lr=1e-4)
@@ -172,8 +185,9 @@ def test_the_results_tool_dry_run_lists_every_training_command(capsys, tmp_path)
     tool = _results_tool()
     tool.main(["--dry-run", "--out", str(tmp_path), "--detector", "m.pt"])
     lines = capsys.readouterr().out.splitlines()
-    assert len(lines) == 5 and all(" train " in line for line in lines)
-    assert sum("--detector m.pt" in line for line in lines) == 3
+    assert len(lines) == 6 and all(" train " in line for line in lines)
+    assert sum("--detector m.pt" in line for line in lines) == 4
+    assert sum("--imitation-only" in line for line in lines) == 1
     assert {row.run for row in tool.ROWS} == {line.split("--out ")[1].split()[0].split("/")[-1] for line in lines}
 
 
@@ -196,7 +210,7 @@ def test_the_results_tool_pairs_scoa_with_each_gate_on_the_same_episodes(tmp_pat
 
     tool = _results_tool()
     gp = {"scoa": [1.0, 3.0, 2.0], "scoa_oracle": [2.0, 2.0, 2.0]}
-    for key in {k for _, others in tool.PAIRED for k in others} | set(gp):
+    for key in {k for row, others in tool.PAIRED for k in (row, *others)}:
         for split in tool.SPLITS:
             path = tmp_path / "eval" / key / f"{split}.jsonl"
             path.parent.mkdir(parents=True, exist_ok=True)
