@@ -137,13 +137,15 @@ def paired_table(paired: dict[str, dict]) -> str:
     return "\n".join(lines)
 
 
-def note(paired: dict[str, dict]) -> str:
-    """Which variant narrows the seen–unseen goal-progress gap most in each regime, read from the paired gap
-    change: named as narrowing only where the gap shrinks, with a word where its interval holds 0; then the
-    variants that raise goal progress on both splits (both intervals above 0)."""
+def note(paired: dict[str, dict], results: dict) -> str:
+    """Each regime's baseline gap (from ``results``: label → split → summary), which variant narrows the seen–unseen
+    goal-progress gap most, read from the paired gap change: named as narrowing only where the gap shrinks, with a
+    word where its interval holds 0; then the variants that raise goal progress on both splits (both intervals
+    above 0)."""
     parts = []
     for regime in ("IL", "IL+RL"):
         rows = {label: r for label, r in paired.items() if r["regime"] == regime}
+        base = results[f"{regime} baseline"]
         best = min(rows, key=lambda label: rows[label]["gap"][0])
         change = rows[best]["gap"]
         variant = best[len(regime) + 1:]
@@ -156,7 +158,8 @@ def note(paired: dict[str, dict]) -> str:
         both = [label[len(regime) + 1:] for label, r in rows.items() if all(r[s][1] > 0 for s in SPLITS)]
         text += "; " + (f"raising GP on both splits: {', '.join(both)}" if both else
                         "none raises GP on both splits beyond its interval")
-        parts.append(f"{regime}: {text}")
+        parts.append(f"{regime} (the baseline's GP gap {_gap(base, 'goal_progress'):+.2f} m, SR gap "
+                     f"{_gap(base, 'success'):+.2f}): {text}")
     return ". ".join(parts) + "."
 
 
@@ -201,7 +204,7 @@ def main(argv: list[str] | None = None) -> str:
     paired = paired_rows(out, args.episodes)
     text = (legend + "\n\n" + table(results, out, cmds) + "\n\n"
             + "Each row against its regime's baseline on the same episodes (gap change: the row's seen–unseen GP gap "
-            + "minus the baseline's; negative: narrower):\n\n" + paired_table(paired) + "\n\n" + note(paired))
+            + "minus the baseline's; negative: narrower):\n\n" + paired_table(paired) + "\n\n" + note(paired, results))
     (out / "table.md").write_text(text + "\n")
     (out / "results.json").write_text(json.dumps(results, indent=1) + "\n")
     if not args.no_docs:

@@ -72,8 +72,13 @@ def test_the_note_names_a_narrowing_only_where_the_gap_shrinks(tmp_path):
         "IL+RL + re-rendered counterfactuals": (0.1, (-1.0, 1.0, 0.0)),  # widens by 0.1, unseen varies
         "IL+RL + counterfactual interpolation": (0.2, -0.1),
     })
-    text = results_cf.note(results_cf.paired_rows(tmp_path, episodes=3))
-    assert text.startswith("IL: + speaker augmentation narrows the GP gap most, by 0.50 m (-0.50 [-0.50, -0.50])")
-    assert "IL: " in text and "raising GP on both splits: + speaker augmentation." in text
-    assert "IL+RL: no variant narrows the GP gap (the smallest change, + re-rendered counterfactuals: +0.10 [" in text
+    results = {f"{regime} baseline": {"valid_seen": {"goal_progress": 1.0, "success": 0.2},
+                                      "valid_unseen": {"goal_progress": 1.25, "success": 0.1}}
+               for regime in ("IL", "IL+RL")}
+    text = results_cf.note(results_cf.paired_rows(tmp_path, episodes=3), results)
+    assert text.startswith("IL (the baseline's GP gap -0.25 m, SR gap +0.10): + speaker augmentation narrows the GP "
+                           "gap most, by 0.50 m (-0.50 [-0.50, -0.50])")
+    assert "raising GP on both splits: + speaker augmentation." in text
+    assert ("IL+RL (the baseline's GP gap -0.25 m, SR gap +0.10): no variant narrows the GP gap (the smallest "
+            "change, + re-rendered counterfactuals: +0.10 [") in text
     assert text.endswith("none raises GP on both splits beyond its interval.")
