@@ -332,9 +332,12 @@ def cmd_viz(args: argparse.Namespace) -> int:
     from moca_sim.viz.episode_video import episode_video
 
     if args.nav_trace:
-        from moca_sim.viz.nav_trace import nav_trace_video
+        from moca_sim.viz.nav_trace import nav_trace_sheet, nav_trace_video
 
-        print(f"wrote {nav_trace_video(args.nav_trace, args.out, args.fps)}")
+        if Path(args.out).suffix.lower() == ".png":
+            print(f"wrote {nav_trace_sheet(args.nav_trace, args.out)}")
+        else:
+            print(f"wrote {nav_trace_video(args.nav_trace, args.out, args.fps)}")
         return 0
     if args.compare:
         summaries = {}
@@ -527,10 +530,12 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--compare", nargs="+", metavar="DIR", help="evaluation folders to compare in one plot")
     p.add_argument("--nav-trace", metavar="FILE", help="a navigation episode's trace (moca_sim.viz.nav_trace: each "
                    "step's action, and where the agent wrote them its question, the oracle's answer or self-answer, "
-                   "ask probability, the speaker's instruction and scores) to draw as a video")
+                   "ask probability, the speaker's instruction and scores) to draw as a video, or with an --out "
+                   "ending in .png as a contact sheet of six of its steps (those with questions first)")
     p.add_argument("--metric", default="success_rate", help="metric to plot with --compare (default success_rate)")
     p.add_argument("--fps", type=float, default=4, help="video frames per second (default 4)")
-    p.add_argument("--out", required=True, help="output file (.mp4 for --run, .png for --compare)")
+    p.add_argument("--out", required=True, help="output file (.mp4 for --run, .png for --compare, .mp4 or .png for "
+                   "--nav-trace)")
     p.set_defaults(func=cmd_viz)
 
     p = verbs.add_parser("train", help="train a model on a generated dataset",

@@ -1,6 +1,7 @@
 """The asking-agent results table (issue 16): SCoA, its gates' baselines (never, random at SCoA's rate, always,
 model confusion), its ablations without L_WeTA and L_WaTA, SCoA's imitation phase alone (its training stopped where
-RL begins, with its own never and random gates), and #10's Seq2Seq and vision-only agents, on valid_seen
+RL begins, with its own never and random gates), SCoA's checkpoint with MOCA's obstruction detection at test (with
+the never and random gates), and #10's Seq2Seq and vision-only agents, on valid_seen
 and valid_unseen houses of MocaSim/VDN-v0; written to ``table.md`` and to its own section of ``docs/results.md``.
 
 Each trained row is one ``moca-sim train`` command (listed in the table); the two rows of #10 are
@@ -52,8 +53,9 @@ BEGIN, END = "<!-- results_scoa.py: begin -->", "<!-- results_scoa.py: end -->"
 @dataclass(frozen=True)
 class Row:
     """A line of the table: label, evaluation folder ``key``, run folder, ``moca-sim train`` arguments, and for
-    SCoA checkpoints the gate, the answers, whether the oracle is there at test and, for a random gate, the key of
-    the learned-gate row whose measured asking rate it asks at (``rate_from``)."""
+    SCoA checkpoints the gate, the answers, whether the oracle is there at test, whether the greedy actions pass
+    through MOCA's obstruction detection (``obstruction``) and, for a random gate, the key of the learned-gate row
+    whose measured asking rate it asks at (``rate_from``)."""
 
     label: str
     key: str
@@ -62,6 +64,7 @@ class Row:
     gate: str | None = None
     answers: str = "self"
     oracle: bool = False
+    obstruction: bool = False
     rate_from: str | None = None
 
 
@@ -84,6 +87,12 @@ ROWS: tuple[Row, ...] = (
     Row("Model confusion, oracle at test", "confusion_oracle", "scoa", SCOA, gate="confusion", answers="oracle",
         oracle=True),
     Row("SCoA, oracle at test", "scoa_oracle", "scoa", SCOA, gate="learned", answers="oracle", oracle=True),
+    Row("Never ask + obstruction detection at test", "never_obstruction", "scoa", SCOA, gate="never",
+        obstruction=True),
+    Row("Random ask + obstruction detection at test (at its rate)", "random_obstruction", "scoa", SCOA,
+        gate="random", obstruction=True, rate_from="scoa_obstruction"),
+    Row("SCoA + obstruction detection at test (self-Q&A, no oracle)", "scoa_obstruction", "scoa", SCOA,
+        gate="learned", obstruction=True),
     Row("SCoA imitation only: never ask", "il_never", "scoa_il", SCOA_IL, gate="never"),
     Row("SCoA imitation only: random ask (at its rate)", "il_random", "scoa_il", SCOA_IL, gate="random",
         rate_from="il_scoa"),
@@ -174,7 +183,7 @@ def _run_scoa(row: Row, out: Path, split: str, rooms, episodes: int, seed: int, 
 
     policy, views, ckpt = load_scoa(scoa_checkpoint(out / "runs" / row.run))
     gate = Gate(row.gate, rate=0.0 if rate is None else rate, seed=seed)
-    mode = EpisodeMode(gate=gate, answers=row.answers, oracle=row.oracle)
+    mode = EpisodeMode(gate=gate, answers=row.answers, oracle=row.oracle, obstruction=row.obstruction)
     env = _houses(trained_env(ckpt), split, rooms).make()
     try:
         for k in range(len(scores), episodes):
@@ -246,6 +255,7 @@ def table(results: dict, out: Path, config: str, detector: str | None, nav_out: 
 #: SCoA's rows against the gates evaluated on the same checkpoint and episodes: (SCoA row key, the others' keys).
 PAIRED = (("scoa", ("never", "random", "always", "confusion")),
           ("scoa_oracle", ("never", "random_oracle", "always_oracle", "confusion_oracle")),
+          ("scoa_obstruction", ("never_obstruction", "random_obstruction")),
           ("il_scoa", ("il_never", "il_random")), ("il_scoa_oracle", ("il_never", "il_random_oracle")))
 
 
@@ -325,7 +335,9 @@ def main(argv: list[str] | None = None) -> str:
               "rows run oracle-free with self-answers unless marked, from each run's best.pt (the update of its best "
               "oracle-free validation goal progress on valid_seen, in the training column); each random gate asks at "
               f"its learned gate's rate in the same setting ({rates}). The imitation-only rows are SCoA's training "
-              "stopped where its RL phase begins. The rows marked \"oracle at test\" let the oracle answer "
+              "stopped where its RL phase begins. The obstruction-detection rows pass each greedy action through "
+              "MOCA's rule (a MoveAhead repeated on an unchanged view becomes the likelier rotation): the policy does "
+              "not see that a move was blocked. The rows marked \"oracle at test\" let the oracle answer "
               "every question: there the gates differ in when they ask for information the agent lacks.")
     text = (legend + "\n\n" + table(results, out, args.config, args.detector, nav_out) + "\n\n"
             + "SCoA against the gates on the same episodes and checkpoint (a positive interval: SCoA goes further):"

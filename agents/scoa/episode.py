@@ -13,7 +13,11 @@ at 96 %);
 ``oracle`` False removes the oracle altogether (then ``answers='oracle'``, the teacher and
 learning, which all need it, are errors); ``actions`` ``teacher`` (walk the shortest-path teacher,
 :func:`agents.nav.env.teacher_action`), ``sample`` (from ``p^a``) or ``greedy`` (its argmax); ``learn`` keeps
-the graph and the loss terms.
+the graph and the loss terms; ``obstruction`` passes each greedy action through MOCA's obstruction detection
+(:class:`~agents.moca.obstruction.ObstructionDetector`: a ``MoveAhead`` repeated on an unchanged view becomes the
+likelier rotation), which the policy lacks: it does not see whether its last move was blocked, and on an
+unchanged frame after the same action its greedy walk can repeat a blocked ``MoveAhead`` to the episode's end
+(SCoA's ``best.pt`` did on 2 of the first 10 valid_unseen episodes, for 43 and 59 of their 60 steps).
 
 :func:`run_episode` returns the walk's metrics (the environment's, with SCoA's questions:
 :func:`~agents.scoa.env.walk_metrics`, plus ``decisions`` and ``asking_rate``), a :class:`StepTrace` per step
@@ -28,6 +32,7 @@ import gymnasium
 import numpy as np
 import torch
 
+from agents.moca.obstruction import ObstructionDetector
 from agents.nav.env import teacher_action
 from agents.scoa.baselines import Gate
 from agents.scoa.candidates import DetectorViews, candidates, encode_texts
@@ -59,10 +64,13 @@ class EpisodeMode:
     actions: str = "greedy"
     learn: bool = False
     oracle_share: float = 1.0
+    obstruction: bool = False
 
     def __post_init__(self) -> None:
         check_choice("answers", self.answers, ANSWERS)
         check_choice("actions", self.actions, ACTIONS)
+        if self.obstruction and self.actions != "greedy":
+            raise InvalidValueError(f"obstruction detection restricts greedy actions; got actions={self.actions!r}")
         share = self.oracle_share
         if isinstance(share, bool) or not isinstance(share, (int, float)) or not 0.0 <= share <= 1.0:
             raise InvalidValueError(f"oracle_share must be a number in [0, 1], got {share!r}")
@@ -141,6 +149,7 @@ def run_episode(env: gymnasium.Env, policy: ScoaPolicy, views: DetectorViews, se
     trace: list[StepTrace] = []
     steps: list[dict] = []
     asked_at: list[int] = []
+    detector = ObstructionDetector() if mode.obstruction else None
     with grad:
         t = policy.target(torch.as_tensor(obs["instruction"])[None])
         state = policy.initial_state(t)
@@ -192,6 +201,9 @@ def run_episode(env: gymnasium.Env, policy: ScoaPolicy, views: DetectorViews, se
                 action = int(torch.multinomial(logits.softmax(-1)[0].detach(), 1, generator=noise))
             else:
                 action = int(logits.argmax(-1))
+                if detector is not None:
+                    action = MOVES.index(detector.restrict(logits[0], {m: k for k, m in enumerate(MOVES)}, obs["rgb"]))
+                    detector.update(obs["rgb"], MOVES[action])
             asked = ask_value > 0.5
             if asked:
                 asked_at.append(len(base.cells) - 1)

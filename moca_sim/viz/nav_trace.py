@@ -10,7 +10,8 @@ speaker writes for the path up to and with this step's action, and ``scores``, n
 chosen action's policy and speaker log-probabilities). A step with ``synthesized`` is drawn under
 ``given: <instruction>`` as ``speaker: <synthesized>``. :func:`nav_trace_frames` re-simulates the walk from
 the episode's start (the simulator is deterministic) and annotates its frames; :func:`nav_trace_video` writes
-them as a video, and ``moca-sim viz --nav-trace FILE --out x.mp4`` calls it. Any agent can write a trace:
+them as a video, and ``moca-sim viz --nav-trace FILE --out x.mp4`` calls it; :func:`nav_trace_sheet` writes a few
+of them (the steps with questions first) as one picture, ``--out x.png``. Any agent can write a trace:
 SCoA's evaluation does (``tools/results_scoa.py``), and the speaker's explaining controller
 (``moca-sim explain``). ``synthesized`` and ``scores`` were added to version 1 without changing it: a trace
 without them is drawn as before.
@@ -23,6 +24,7 @@ import os
 from collections.abc import Sequence
 from pathlib import Path
 
+import cv2
 import numpy as np
 
 from moca_sim.errors import InvalidValueError
@@ -134,3 +136,31 @@ def nav_trace_frames(trace: str | os.PathLike) -> list[np.ndarray]:
 def nav_trace_video(trace: str | os.PathLike, out: str | os.PathLike, fps: float = 4) -> Path:
     """Write the video of a trace file (:func:`nav_trace_frames`) to ``out``; the path written."""
     return write_video(out, nav_trace_frames(trace), fps=fps)
+
+
+def sheet_steps(steps: Sequence[dict], count: int) -> list[int]:
+    """Which steps a contact sheet shows: up to ``count`` of those with a question, spread evenly over them, or,
+    where the agent asked fewer, evenly over all steps (always the first and the last)."""
+    if count < 1:
+        raise InvalidValueError(f"a contact sheet needs at least 1 step, got {count}")
+    asked = [k for k, step in enumerate(steps) if step.get("question")]
+    pool = asked if len(asked) >= count else list(range(len(steps)))
+    if len(pool) <= count or count == 1:
+        return pool[:count]
+    return [pool[round(i * (len(pool) - 1) / (count - 1))] for i in range(count)]
+
+
+def nav_trace_sheet(trace: str | os.PathLike, out: str | os.PathLike, count: int = 6, columns: int = 3) -> Path:
+    """Write a PNG contact sheet of a trace file to ``out``: the annotated frames (:func:`nav_trace_frames`) of
+    the steps :func:`sheet_steps` picks, in rows of ``columns``, the last row padded with black; the path
+    written."""
+    frames = nav_trace_frames(trace)
+    picked = [frames[k] for k in sheet_steps(json.loads(Path(trace).read_text())["steps"], count)] or frames[-1:]
+    columns = min(columns, len(picked))
+    blank = np.zeros_like(picked[0])
+    rows = [np.concatenate((picked + [blank] * columns)[r:r + columns], axis=1) for r in range(0, len(picked), columns)]
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    if not cv2.imwrite(str(out), cv2.cvtColor(np.concatenate(rows, axis=0), cv2.COLOR_RGB2BGR)):
+        raise InvalidValueError(f"could not write the contact sheet {out} (a .png path is expected)")
+    return out

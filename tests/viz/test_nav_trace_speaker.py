@@ -82,3 +82,38 @@ def test_a_step_field_of_the_wrong_type_is_an_error_naming_it(scene, tmp_path, f
     with pytest.raises(InvalidValueError, match=f"{good}: trace step 0: {field}" if field != "synthesised" else
                        f"{good}: trace step 0: unknown field"):
         nav_trace_frames(good)
+
+
+def test_the_sheet_picks_the_asked_steps_else_spreads_over_all():
+    from moca_sim.viz.nav_trace import sheet_steps
+
+    asked = [{"question": "Q?"} if k in (2, 5, 6, 9) else {} for k in range(12)]
+    assert sheet_steps(asked, 3) == [2, 6, 9]  # first, middle, last of the four asked steps
+    assert sheet_steps(asked, 4) == [2, 5, 6, 9]
+    assert sheet_steps(asked, 5) == [0, 3, 6, 8, 11]  # fewer questions than tiles: over every step
+    assert sheet_steps([{}, {}], 6) == [0, 1]
+    with pytest.raises(InvalidValueError, match="at least 1 step, got 0"):
+        sheet_steps(asked, 0)
+
+
+def test_the_contact_sheet_tiles_the_picked_steps_frames(scene, tmp_path):
+    import cv2
+
+    from moca_sim.viz.nav_trace import nav_trace_sheet
+
+    spec, episode = scene
+    steps = [{"action": a} for a in ("RotateLeft", "MoveAhead", "RotateLeft", "RotateLeft")]
+    steps[1] |= {"question": "Should I go left?", "answer": "Yes.", "gate_probability": 0.9}
+    steps[3] |= {"question": "Should I go right?", "answer": "No.", "gate_probability": 0.8}
+    path = write_nav_trace(tmp_path / "t.json", spec, episode, (32, 32), GIVEN, steps + [{"action": "Stop"}])
+    frames = nav_trace_frames(path)
+    sheet = cv2.cvtColor(cv2.imread(str(nav_trace_sheet(path, tmp_path / "sheet.png", count=2))), cv2.COLOR_BGR2RGB)
+    h, w = frames[0].shape[:2]
+    assert sheet.shape == (h, 2 * w, 3)  # one row of the two asked steps
+    assert (sheet[:, :w] == frames[1]).all() and (sheet[:, w:] == frames[3]).all()
+    three = cv2.imread(str(nav_trace_sheet(path, tmp_path / "three.png", count=5, columns=3)))
+    assert three.shape == (2 * h, 3 * w, 3) and not three[h:, 2 * w:].any()  # 5 tiles, the sixth black
+    from moca_sim.cli import main
+
+    assert main(["viz", "--nav-trace", str(path), "--out", str(tmp_path / "cli.png")]) == 0  # six tiles: all five
+    assert cv2.imread(str(tmp_path / "cli.png")).shape == (2 * h, 3 * w, 3)

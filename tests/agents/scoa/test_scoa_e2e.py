@@ -160,6 +160,31 @@ def test_the_oracle_answers_the_target_questions_with_their_text_and_whether_it_
     assert any(text.startswith("No, go ") for text, _ in answers)  # the text says the way; the state gets its no
 
 
+def test_obstruction_detection_turns_a_blocked_move_into_the_likelier_rotation(trained, monkeypatch):
+    from moca_sim.envs.vdn import MOVES
+
+    out, _ = trained
+    policy, views, ckpt = load_scoa(out / "straight" / "checkpoint.pt")
+    advance, ahead = policy.advance, MOVES.index("MoveAhead")
+
+    def always_ahead(*args):  # the policy's own logits with MoveAhead far ahead of the rest
+        logits, value, state = advance(*args)
+        return logits + 100.0 * torch.nn.functional.one_hot(torch.tensor(ahead), len(MOVES)), value, state
+
+    monkeypatch.setattr(policy, "advance", always_ahead)
+    env = trained_env(ckpt).make()
+    plain = evaluate_episode(env, policy, views, 0, 0, EpisodeMode(gate=Gate("never")))
+    # without it the walk runs into a wall and stays there: fewer cells than moves
+    assert {s.action for s in plain.trace} == {ahead} and len(set(env.unwrapped.cells)) < len(plain.trace)
+    detected = evaluate_episode(env, policy, views, 0, 0, EpisodeMode(gate=Gate("never"), obstruction=True))
+    actions = [MOVES[s.action] for s in detected.trace]
+    env.close()
+    turns = [k for k, a in enumerate(actions) if a != "MoveAhead"]
+    assert turns and all(actions[k] in ("RotateLeft", "RotateRight") and actions[k - 1] == "MoveAhead" for k in turns)
+    with pytest.raises(InvalidValueError, match="obstruction detection restricts greedy actions; got actions='sample'"):
+        EpisodeMode(actions="sample", obstruction=True)
+
+
 def test_the_summary_counts_the_questions(trained):
     out, _ = trained
     policy, views, ckpt = load_scoa(out / "straight" / "checkpoint.pt")
