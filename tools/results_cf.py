@@ -9,8 +9,10 @@ seed ``--seed`` of each split by ``tools/results_nav.py``'s resumable evaluation
 All rows use R2R-like route instructions (``instruction_style="route"``), which the speaker writes, and student
 forcing (the policy walks its own sampled actions, labelled by the teacher): on these houses teacher-forced Seq2Seq
 does not beat the random floor on valid_unseen goal progress (``tools/results_nav.py``'s table), student-forced does.
-Below the table, each row's goal progress against its regime's baseline, paired over the same episodes, and the
-change of the seen–unseen gap, each with its 95 % interval.
+Every row is evaluated twice: as it is, and with obstruction detection at test (``OBSTRUCTION_ROWS``,
+``eval/<row>_obstruction/``: the policies do not see a blocked move). Below the table, each row's goal progress
+against its regime's baseline, paired over the same episodes, and the change of the seen–unseen gap, each with
+its 95 % interval, for both evaluations.
 
 Everything resumes, on this machine and the next: two trainings run at a time (``--jobs``; the augmented rows wait
 for the speaker), a trainer continues from its checkpoint and is skipped once its ``metrics.json`` exists, and
@@ -31,6 +33,7 @@ import json
 import os
 import shlex
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -51,6 +54,10 @@ ROWS = tuple(Row(f"{regime} {label}", f"{tag}_{k}", ("nav-il", "--instruction-st
                                                       *(("--rl-weight", RL_WEIGHT) if rl else ())))
              for regime, tag, rl in (("IL", "il", False), ("IL+RL", "ilrl", True))
              for k, (label, args) in enumerate(_VARIANTS))
+#: The same rows evaluated with obstruction detection at test (:class:`agents.nav.agent.GreedyAction`): the
+#: policies do not see whether a move was blocked, and their greedy walks can stay against a wall.
+OBSTRUCTED = ", obstruction detection at test"
+OBSTRUCTION_ROWS = tuple(replace(row, label=row.label + OBSTRUCTED, obstruction=True) for row in ROWS)
 BEGIN, END = "<!-- results_cf: begin -->", "<!-- results_cf: end -->"
 
 
@@ -83,14 +90,15 @@ def table(results: dict, out: Path, cmds: dict) -> str:
     head = ["model"] + [f"{name} {s.split('_')[1]}" for _, name in COLUMNS[:2] for s in SPLITS] + \
         ["SPL seen", "SPL unseen", "SR gap", "GP gap", "training", "command"]
     lines = ["| " + " | ".join(head) + " |", "|---|" + "---:|" * (len(head) - 2) + "---|"]
-    for row in ROWS:
+    for row in ROWS + OBSTRUCTION_ROWS:
         r = results[row.label]
         cells = [row.label] + [f"{r[s][k]:.2f}" for k, _ in COLUMNS[:2] for s in SPLITS]
         cells += [f"{r[s]['spl']:.2f}" for s in SPLITS]
         cells += [f"{_gap(r, 'success'):.2f}", f"{_gap(r, 'goal_progress'):.2f}"]
         metrics = json.loads((out / "runs" / row.run / "metrics.json").read_text())
         cells.append(f"{metrics['train_seconds'] / 60:.1f} min")
-        cells.append("`" + shlex.join(["moca-sim", *cmds[row.run][1:]]) + "`")
+        cells.append("`" + shlex.join(["moca-sim", *cmds[row.run][1:]]) + "`"
+                     + ("  (evaluated with obstruction detection)" if row.obstruction else ""))
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
@@ -106,22 +114,24 @@ def gap_change(seen: tuple[list[float], list[float]], unseen: tuple[list[float],
     return change, change - half, change + half
 
 
-def paired_rows(out: Path, episodes: int) -> dict[str, dict]:
-    """Each variant's goal progress against its regime's baseline on the same episodes, by label: ``regime``,
-    per split the paired difference (mean, 95 % interval; :func:`moca_sim.eval.metrics.paired_difference`) and
-    ``gap``, the change of the seen–unseen gap (:func:`gap_change`)."""
+def paired_rows(out: Path, episodes: int, rows: tuple[Row, ...] = ROWS) -> dict[str, dict]:
+    """Each variant of ``rows`` (:data:`ROWS` or :data:`OBSTRUCTION_ROWS`) against its regime's baseline in the
+    same rows on the same episodes, by label: ``regime``, ``baseline`` (its label), per split the paired difference
+    (mean, 95 % interval; :func:`moca_sim.eval.metrics.paired_difference`) and ``gap``, the change of the seen–unseen
+    gap (:func:`gap_change`)."""
     from moca_sim.eval.metrics import paired_difference
 
-    rows = {}
+    paired = {}
     for regime in ("IL", "IL+RL"):
-        base = next(row for row in ROWS if row.label == f"{regime} baseline")
-        for row in ROWS:
+        base = next(row for row in rows if row.label.startswith(f"{regime} baseline"))
+        for row in rows:
             if row.label.startswith(regime + " +"):
-                pairs = {s: (episode_values(out, row.run, s, episodes), episode_values(out, base.run, s, episodes))
+                pairs = {s: (episode_values(out, row.key, s, episodes), episode_values(out, base.key, s, episodes))
                          for s in SPLITS}
-                rows[row.label] = {"regime": regime, "gap": gap_change(pairs["valid_seen"], pairs["valid_unseen"])} | {
+                paired[row.label] = {"regime": regime, "baseline": base.label,
+                                     "gap": gap_change(pairs["valid_seen"], pairs["valid_unseen"])} | {
                     s: paired_difference(*pairs[s]) for s in SPLITS}
-    return rows
+    return paired
 
 
 def _interval(values: tuple[float, float, float]) -> str:
@@ -142,20 +152,22 @@ def note(paired: dict[str, dict], results: dict) -> str:
     goal-progress gap most, read from the paired gap change: named as narrowing only where the gap shrinks, with a
     word where its interval holds 0; then the variants that raise goal progress on both splits (both intervals
     above 0)."""
+    def variant(label: str, regime: str) -> str:
+        return label[len(regime) + 1:].removesuffix(OBSTRUCTED)
+
     parts = []
     for regime in ("IL", "IL+RL"):
         rows = {label: r for label, r in paired.items() if r["regime"] == regime}
-        base = results[f"{regime} baseline"]
         best = min(rows, key=lambda label: rows[label]["gap"][0])
-        change = rows[best]["gap"]
-        variant = best[len(regime) + 1:]
+        base = results[rows[best]["baseline"]]
+        change, name = rows[best]["gap"], variant(best, regime)
         if change[0] >= 0:
-            text = f"no variant narrows the GP gap (the smallest change, {variant}: {_interval(change)} m)"
+            text = f"no variant narrows the GP gap (the smallest change, {name}: {_interval(change)} m)"
         else:
-            text = f"{variant} narrows the GP gap most, by {-change[0]:.2f} m ({_interval(change)})"
+            text = f"{name} narrows the GP gap most, by {-change[0]:.2f} m ({_interval(change)})"
             if change[2] >= 0:
                 text += ", an interval that holds 0"
-        both = [label[len(regime) + 1:] for label, r in rows.items() if all(r[s][1] > 0 for s in SPLITS)]
+        both = [variant(label, regime) for label, r in rows.items() if all(r[s][1] > 0 for s in SPLITS)]
         text += "; " + (f"raising GP on both splits: {', '.join(both)}" if both else
                         "none raises GP on both splits beyond its interval")
         parts.append(f"{regime} (the baseline's GP gap {_gap(base, 'goal_progress'):+.2f} m, SR gap "
@@ -191,7 +203,7 @@ def main(argv: list[str] | None = None) -> str:
     env = os.environ | {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
     run_trainings(trainings(out, cmds), out, records, jobs=args.jobs, env=env)
     results = {}
-    for row in ROWS:
+    for row in ROWS + OBSTRUCTION_ROWS:
         results[row.label] = {s: evaluate_row(row, out, args.config, s, args.episodes, args.seed, records)
                               for s in SPLITS}
         print(row.label, {s: round(results[row.label][s]["success"], 3) for s in SPLITS}, flush=True)
@@ -200,11 +212,16 @@ def main(argv: list[str] | None = None) -> str:
               f"instructions; GP: goal progress (m), SR: success rate, SPL; gap: seen minus unseen. The speaker "
               f"(`{shlex.join(['moca-sim', *cmds[SPEAKER][1:]])}`): BLEU-4 "
               f"{speaker['valid_seen_bleu4']:.3f} seen / {speaker['valid_unseen_bleu4']:.3f} unseen, CIDEr-D "
-              f"{speaker['valid_seen_cider']:.3f} / {speaker['valid_unseen_cider']:.3f}.")
-    paired = paired_rows(out, args.episodes)
+              f"{speaker['valid_seen_cider']:.3f} / {speaker['valid_unseen_cider']:.3f}. The rows marked \"obstruction "
+              "detection at test\" are the same checkpoints with each greedy action passed through MOCA's rule (a "
+              "MoveAhead repeated on an unchanged view becomes the likelier rotation): the policies do not see "
+              "whether a move was blocked, and without it their greedy walks can stay against a wall.")
+    paired, obstructed = paired_rows(out, args.episodes), paired_rows(out, args.episodes, OBSTRUCTION_ROWS)
     text = (legend + "\n\n" + table(results, out, cmds) + "\n\n"
             + "Each row against its regime's baseline on the same episodes (gap change: the row's seen–unseen GP gap "
-            + "minus the baseline's; negative: narrower):\n\n" + paired_table(paired) + "\n\n" + note(paired, results))
+            + "minus the baseline's; negative: narrower):\n\n" + paired_table(paired) + "\n\n" + note(paired, results)
+            + "\n\nThe same with obstruction detection at test (each row against its regime's baseline with it):\n\n"
+            + paired_table(obstructed) + "\n\n" + note(obstructed, results))
     (out / "table.md").write_text(text + "\n")
     (out / "results.json").write_text(json.dumps(results, indent=1) + "\n")
     if not args.no_docs:

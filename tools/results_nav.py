@@ -44,13 +44,21 @@ CURVES = "results_nav_curves.png"
 
 @dataclass(frozen=True)
 class Row:
-    """A line of the table: its label, its run folder (None: a baseline), its ``moca-sim train`` arguments and the
-    run folders whose training it starts from."""
+    """A line of the table: its label, its run folder (None: a baseline), its ``moca-sim train`` arguments, the
+    run folders whose training it starts from, and whether its greedy actions pass through obstruction detection
+    at test (``obstruction``; :class:`agents.nav.agent.GreedyAction`)."""
 
     label: str
     run: str | None
     train: tuple[str, ...] = ()
     after: tuple[str, ...] = ()
+    obstruction: bool = False
+
+    @property
+    def key(self) -> str:
+        """The row's evaluation folder under ``eval/``: its run's (or baseline's) name, ``_obstruction`` added
+        where it is evaluated with obstruction detection."""
+        return (self.run or self.train[0]) + ("_obstruction" if self.obstruction else "")
 
 
 ROWS = (
@@ -109,8 +117,10 @@ def _policy(row: Row, out: Path, env):
     from moca_sim.envs.vdn import RandomPolicy, ShortestPathPolicy
 
     if row.run is None:
+        if row.obstruction:
+            raise ValueError(f"{row.label}: obstruction detection needs a trained policy's logits, not a baseline's")
         return ShortestPathPolicy(env) if row.train[0] == "shortest_path" else RandomPolicy(env, seed=0)
-    return agent_for(out / "runs" / row.run / runs.CHECKPOINT)
+    return agent_for(out / "runs" / row.run / runs.CHECKPOINT, obstruction=row.obstruction)
 
 
 def episode_values(out: Path, key: str, split: str, episodes: int, metric: str = "goal_progress") -> list[float]:
@@ -129,7 +139,7 @@ def evaluate_row(row: Row, out: Path, config: str, split: str, episodes: int, se
     from moca_sim.eval.metrics import summarize_navigation_episodes
 
     torch.set_num_threads(1)
-    path = out / "eval" / (row.run or row.train[0]) / f"{split}.jsonl"
+    path = out / "eval" / row.key / f"{split}.jsonl"
     path.parent.mkdir(parents=True, exist_ok=True)
     scores = [json.loads(line) for line in path.read_text().splitlines()] if path.exists() else []
     if len(scores) < episodes:

@@ -14,8 +14,8 @@ at 96 %);
 learning, which all need it, are errors); ``actions`` ``teacher`` (walk the shortest-path teacher,
 :func:`agents.nav.env.teacher_action`), ``sample`` (from ``p^a``) or ``greedy`` (its argmax); ``learn`` keeps
 the graph and the loss terms; ``obstruction`` passes each greedy action through MOCA's obstruction detection
-(:class:`~agents.moca.obstruction.ObstructionDetector`: a ``MoveAhead`` repeated on an unchanged view becomes the
-likelier rotation), which the policy lacks: it does not see whether its last move was blocked, and on an
+(:class:`~agents.nav.agent.GreedyAction`: a ``MoveAhead`` repeated on an unchanged view becomes the likelier
+rotation), which the policy lacks: it does not see whether its last move was blocked, and on an
 unchanged frame after the same action its greedy walk can repeat a blocked ``MoveAhead`` to the episode's end
 (SCoA's ``best.pt`` did on 2 of the first 10 valid_unseen episodes, for 43 and 59 of their 60 steps).
 
@@ -32,7 +32,7 @@ import gymnasium
 import numpy as np
 import torch
 
-from agents.moca.obstruction import ObstructionDetector
+from agents.nav.agent import GreedyAction
 from agents.nav.env import teacher_action
 from agents.scoa.baselines import Gate
 from agents.scoa.candidates import DetectorViews, candidates, encode_texts
@@ -149,7 +149,7 @@ def run_episode(env: gymnasium.Env, policy: ScoaPolicy, views: DetectorViews, se
     trace: list[StepTrace] = []
     steps: list[dict] = []
     asked_at: list[int] = []
-    detector = ObstructionDetector() if mode.obstruction else None
+    greedy = GreedyAction(mode.obstruction)
     with grad:
         t = policy.target(torch.as_tensor(obs["instruction"])[None])
         state = policy.initial_state(t)
@@ -200,10 +200,7 @@ def run_episode(env: gymnasium.Env, policy: ScoaPolicy, views: DetectorViews, se
             elif mode.actions == "sample":
                 action = int(torch.multinomial(logits.softmax(-1)[0].detach(), 1, generator=noise))
             else:
-                action = int(logits.argmax(-1))
-                if detector is not None:
-                    action = MOVES.index(detector.restrict(logits[0], {m: k for k, m in enumerate(MOVES)}, obs["rgb"]))
-                    detector.update(obs["rgb"], MOVES[action])
+                action = greedy(logits, obs["rgb"])
             asked = ask_value > 0.5
             if asked:
                 asked_at.append(len(base.cells) - 1)

@@ -45,9 +45,9 @@ def _write_episodes(out, gains):
     number or one per episode."""
     import json
 
-    for row in results_cf.ROWS:
+    for row in results_cf.ROWS + results_cf.OBSTRUCTION_ROWS:
         for split, gain in zip(results_cf.SPLITS, gains.get(row.label, (0.0, 0.0))):
-            path = out / "eval" / row.run / f"{split}.jsonl"
+            path = out / "eval" / row.key / f"{split}.jsonl"
             path.parent.mkdir(parents=True, exist_ok=True)
             per_episode = gain if isinstance(gain, tuple) else (gain,) * 3
             path.write_text("".join(json.dumps({"goal_progress": v + g}) + "\n"
@@ -82,3 +82,19 @@ def test_the_note_names_a_narrowing_only_where_the_gap_shrinks(tmp_path):
     assert ("IL+RL (the baseline's GP gap -0.25 m, SR gap +0.10): no variant narrows the GP gap (the smallest "
             "change, + re-rendered counterfactuals: +0.10 [") in text
     assert text.endswith("none raises GP on both splits beyond its interval.")
+
+
+def test_the_obstruction_rows_are_paired_with_their_own_baseline_and_named_as_the_variants(tmp_path):
+    suffix = results_cf.OBSTRUCTED
+    _write_episodes(tmp_path, {"IL baseline" + suffix: (1.0, 1.0), "IL + speaker augmentation" + suffix: (1.5, 2.0),
+                               "IL + speaker augmentation": (9.0, 9.0)})  # the plain row is not read here
+    paired = results_cf.paired_rows(tmp_path, 3, results_cf.OBSTRUCTION_ROWS)
+    assert set(paired) == {row.label for row in results_cf.OBSTRUCTION_ROWS if "baseline" not in row.label}
+    speaker = paired["IL + speaker augmentation" + suffix]
+    assert speaker["baseline"] == "IL baseline" + suffix
+    assert speaker["valid_seen"][0] == 0.5 and speaker["valid_unseen"][0] == 1.0 and speaker["gap"][0] == -0.5
+    results = {row.label: {s: {"goal_progress": 1.0, "success": 0.1} for s in results_cf.SPLITS}
+               for row in results_cf.OBSTRUCTION_ROWS}
+    text = results_cf.note(paired, results)
+    assert text.startswith("IL (the baseline's GP gap +0.00 m, SR gap +0.00): + speaker augmentation narrows the GP "
+                           "gap most, by 0.50 m") and suffix not in text

@@ -86,6 +86,34 @@ def test_a_checkpoint_is_evaluated_by_the_environment_harness(il_run):
     assert all("oracle_success" in s for s in scores)
 
 
+def test_obstruction_detection_turns_a_blocked_move_into_the_likelier_rotation(il_run):
+    from moca_sim.envs.vdn import MOVES
+
+    out, _ = il_run
+    ahead, walks = MOVES.index("MoveAhead"), {}
+    for obstruction in (False, True):
+        agent = agent_for(out / runs.CHECKPOINT, obstruction=obstruction)
+        with torch.no_grad():  # its own logits with MoveAhead far ahead of the rest
+            agent.policy.action_head.bias[ahead] += 100.0
+        env = TINY_ENV.make()
+        try:
+            observation, info = env.reset(seed=1, options={"episode_index": 0})
+            agent.reset(info)
+            done, walk = False, []
+            while not done:
+                walk.append(MOVES[agent(observation, info)])
+                observation, _, terminated, truncated, info = env.step(MOVES.index(walk[-1]))
+                walk[-1] += "" if info["last_action_success"] else " (blocked)"
+                done = terminated or truncated
+        finally:
+            env.close()
+        walks[obstruction] = walk
+    assert set(walks[False]) == {"MoveAhead", "MoveAhead (blocked)"} and walks[False][-1] == "MoveAhead (blocked)"
+    turns = [k for k, a in enumerate(walks[True]) if not a.startswith("MoveAhead")]
+    assert turns and all(walks[True][k - 1] == "MoveAhead (blocked)" for k in turns)
+    assert walks[True][0] == walks[False][0]  # the same walk until the first blocked move
+
+
 @pytest.mark.parametrize("algo", ["a2c", "trpo"])
 def test_rl_trains_logs_checkpoints_and_resumes(algo, tmp_path):
     torch.set_num_threads(1)
