@@ -18,12 +18,13 @@ an evaluation appends each episode's metrics to ``eval/<row>/<split>.jsonl`` and
 written, and the run's records (``--records``, default ``results/scoa``, kept in git: ``tools/run_records.py``) get
 each training's folder as the trainer writes it and every evaluated episode; a fresh ``--out`` is filled from them
 first. Below the table, SCoA's goal progress minus each gate's, paired episode by episode, with the 95 % interval of
-the mean difference. The first episode of each SCoA row and split is also written as a trace
-(``eval/<row>/<split>_trace0.json``) for ``moca-sim viz --nav-trace``.
+the mean difference, and the issue's criterion (SCoA against never and random asking on valid_unseen) re-read on
+``--criterion-episodes`` episodes of those three rows. The first episode of each SCoA row and split is also
+written as a trace (``eval/<row>/<split>_trace0.json``) for ``moca-sim viz --nav-trace``.
 
     python tools/results_scoa.py --detector runs/maskgen/checkpoint.pt      # cpu configs, into out/results_scoa
-    python tools/results_scoa.py --config tiny --episodes 2 --rooms 2 --out out/results_scoa_tiny --records '' \
-        --nav-out out/results_nav_tiny --nav-records '' --no-docs
+    python tools/results_scoa.py --config tiny --episodes 2 --criterion-episodes 0 --rooms 2 \
+        --out out/results_scoa_tiny --records '' --nav-out out/results_nav_tiny --nav-records '' --no-docs
     python tools/results_scoa.py --dry-run                                   # the commands only
 """
 
@@ -277,6 +278,30 @@ def paired_table(out: Path, episodes: int) -> str:
     return "\n".join(lines)
 
 
+#: The issue's criterion: SCoA against never and random asking on valid_unseen (oracle-free), re-read on more
+#: episodes than the table (``--criterion-episodes``) where 50 do not resolve the differences sought.
+CRITERION = ("scoa", ("never", "random"))
+CRITERION_SPLIT = "valid_unseen"
+
+
+def criterion_text(out: Path, episodes: int) -> str:
+    """SCoA's, never-asking's and random-asking's goal progress and questions on the first ``episodes`` valid_unseen
+    episodes, and SCoA's paired differences with the two (their ``.jsonl`` files must hold that many)."""
+    from moca_sim.eval.metrics import paired_difference
+
+    key, others = CRITERION
+    values = {k: results_nav.episode_values(out, k, CRITERION_SPLIT, episodes) for k in (key, *others)}
+    questions = {k: sum(results_nav.episode_values(out, k, CRITERION_SPLIT, episodes, "questions")) / episodes
+                 for k in (key, *others)}
+    rows = "; ".join(f"{BY_KEY[k].label} {sum(v) / episodes:.2f} m at {questions[k]:.1f} questions per episode"
+                     for k, v in values.items())
+    pairs = "; ".join("{} − {}: {:+.2f} [{:+.2f}, {:+.2f}]".format(BY_KEY[key].label, BY_KEY[k].label,
+                                                                      *paired_difference(values[key], values[k]))
+                      for k in others)
+    return (f"The criterion on the first {episodes} {CRITERION_SPLIT} episodes (the random gate at the table's "
+            f"rate): goal progress {rows}. Paired (m, mean [95 % interval]): {pairs}.")
+
+
 def write_docs(docs: Path, text: str) -> None:
     """Put ``text`` between this tool's markers in ``docs`` (appended as a new section the first time)."""
     doc_sections.write_section(docs, text, BEGIN, END, "## The asking agent: SCoA and its baselines (issue 16)")
@@ -294,6 +319,9 @@ def main(argv: list[str] | None = None) -> str:
     p.add_argument("--episodes", type=positive, default=50, help="episodes per split (default 50)")
     p.add_argument("--rooms", type=int, default=4, help="rooms of the evaluation houses (default 4)")
     p.add_argument("--seed", type=int, default=0, help="the evaluation episodes' seed (default 0)")
+    p.add_argument("--criterion-episodes", type=int, default=400,
+                   help="valid_unseen episodes of the SCoA, never and random rows for the issue's criterion, beneath "
+                   "the table (default 400: a 0.1 m difference needs about that many; at most --episodes: none more)")
     p.add_argument("--nav-out", default="out/results_nav",
                    help="tools/results_nav.py's --out, whose Seq2Seq runs are #10's rows (default out/results_nav)")
     p.add_argument("--nav-records", default="results/nav",
@@ -326,6 +354,11 @@ def main(argv: list[str] | None = None) -> str:
             results[row.label][split] = evaluate_row(row, out, split, args.rooms, args.episodes, args.seed, rate,
                                                      nav_out, records)
         print(row.label, {s: round(results[row.label][s]["goal_progress"], 3) for s in SPLITS}, flush=True)
+    criterion = max(args.criterion_episodes, args.episodes)
+    for key in (CRITERION[0], *CRITERION[1]):
+        row = BY_KEY[key]
+        rate = results[BY_KEY[row.rate_from].label][CRITERION_SPLIT]["asking_rate"] if row.gate == "random" else None
+        evaluate_row(row, out, CRITERION_SPLIT, args.rooms, criterion, args.seed, rate, nav_out, records)
     rates = "; ".join(f"{BY_KEY[r.rate_from].label}: " + ", ".join(
         f"{s} {results[BY_KEY[r.rate_from].label][s]['asking_rate']:.2f}" for s in SPLITS) for r in ROWS if r.rate_from)
     legend = (f"{args.episodes} episodes per split (seed {args.seed}) in {args.rooms}-room houses, trainers' --config "
@@ -341,7 +374,7 @@ def main(argv: list[str] | None = None) -> str:
               "every question: there the gates differ in when they ask for information the agent lacks.")
     text = (legend + "\n\n" + table(results, out, args.config, args.detector, nav_out) + "\n\n"
             + "SCoA against the gates on the same episodes and checkpoint (a positive interval: SCoA goes further):"
-            + "\n\n" + paired_table(out, args.episodes))
+            + "\n\n" + paired_table(out, args.episodes) + "\n\n" + criterion_text(out, criterion))
     (out / "table.md").write_text(text + "\n")
     (out / "results.json").write_text(json.dumps(results, indent=1) + "\n")
     if not args.no_docs:

@@ -298,3 +298,19 @@ def test_the_diagnosis_auc_is_the_chance_a_positive_scores_above_a_negative():
     assert auc(np.ones(4), y) == 0.5
     assert auc(np.array([0.3, 0.1, 0.2, 0.3]), y) == 0.375  # of its 4 pairs: 0 + 0 + ½ (a tie) + 1
     assert np.isnan(auc(np.ones(3), np.array([True, True, True])))
+
+
+def test_the_criterion_is_read_on_its_own_number_of_episodes(tmp_path):
+    import json
+
+    tool = _results_tool()
+    gp = {"scoa": [1.0, 2.0, 3.0, 4.0], "never": [0.5, 1.5, 2.5, 3.5], "random": [1.0, 2.0, 3.0, 5.0]}
+    for key, values in gp.items():
+        path = tmp_path / "eval" / key / "valid_unseen.jsonl"
+        path.parent.mkdir(parents=True)
+        path.write_text("".join(json.dumps({"goal_progress": v, "questions": 2}) + "\n" for v in values))
+    text = tool.criterion_text(tmp_path, 3)
+    assert text.startswith("The criterion on the first 3 valid_unseen episodes")
+    assert "SCoA (self-Q&A, no oracle) 2.00 m at 2.0 questions per episode" in text
+    assert "SCoA (self-Q&A, no oracle) − Never ask: +0.50 [+0.50, +0.50]" in text  # the fourth episode is not read
+    assert "SCoA (self-Q&A, no oracle) − Random ask (at SCoA's rate): +0.00 [+0.00, +0.00]" in text
