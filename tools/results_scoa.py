@@ -23,7 +23,7 @@ the mean difference, and the issue's criterion (SCoA against never and random as
 written as a trace (``eval/<row>/<split>_trace0.json``) for ``moca-sim viz --nav-trace``.
 
     python tools/results_scoa.py --detector runs/maskgen/checkpoint.pt      # cpu configs, into out/results_scoa
-    python tools/results_scoa.py --config tiny --episodes 2 --criterion-episodes 0 --rooms 2 \
+    python tools/results_scoa.py --config tiny --episodes 2 --criterion-episodes 0 --rooms 2 \\
         --out out/results_scoa_tiny --records '' --nav-out out/results_nav_tiny --nav-records '' --no-docs
     python tools/results_scoa.py --dry-run                                   # the commands only
 """
@@ -321,7 +321,8 @@ def main(argv: list[str] | None = None) -> str:
     p.add_argument("--seed", type=int, default=0, help="the evaluation episodes' seed (default 0)")
     p.add_argument("--criterion-episodes", type=int, default=400,
                    help="valid_unseen episodes of the SCoA, never and random rows for the issue's criterion, beneath "
-                   "the table (default 400: a 0.1 m difference needs about that many; at most --episodes: none more)")
+                   "the table (default 400: a 0.1 m difference needs about that many; 0, or any number up to "
+                   "--episodes, evaluates none beyond the table's)")
     p.add_argument("--nav-out", default="out/results_nav",
                    help="tools/results_nav.py's --out, whose Seq2Seq runs are #10's rows (default out/results_nav)")
     p.add_argument("--nav-records", default="results/nav",
