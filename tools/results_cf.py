@@ -40,7 +40,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import doc_sections  # noqa: E402
-from results_nav import COLUMNS, SPLITS, Row, episode_values, evaluate_row  # noqa: E402
+from results_nav import COLUMNS, SPLITS, Row, episode_values, evaluate_row, interval  # noqa: E402
 from run_records import Training, add_arguments, open_records, positive, run_trainings  # noqa: E402
 
 SPEAKER = "speaker"
@@ -134,15 +134,11 @@ def paired_rows(out: Path, episodes: int, rows: tuple[Row, ...] = ROWS) -> dict[
     return paired
 
 
-def _interval(values: tuple[float, float, float]) -> str:
-    return "{:+.2f} [{:+.2f}, {:+.2f}]".format(*values)
-
-
 def paired_table(paired: dict[str, dict]) -> str:
     """:func:`paired_rows` as a markdown table."""
     lines = ["| GP minus the regime's baseline (m, mean [95 % interval]) | valid_seen | valid_unseen | gap change |",
              "|---|---:|---:|---:|"]
-    lines += [f"| {label} | " + " | ".join(_interval(r[k]) for k in (*SPLITS, "gap")) + " |"
+    lines += [f"| {label} | " + " | ".join(interval(r[k]) for k in (*SPLITS, "gap")) + " |"
               for label, r in paired.items()]
     return "\n".join(lines)
 
@@ -162,9 +158,9 @@ def note(paired: dict[str, dict], results: dict) -> str:
         base = results[rows[best]["baseline"]]
         change, name = rows[best]["gap"], variant(best, regime)
         if change[0] >= 0:
-            text = f"no variant narrows the GP gap (the smallest change, {name}: {_interval(change)} m)"
+            text = f"no variant narrows the GP gap (the smallest change, {name}: {interval(change)} m)"
         else:
-            text = f"{name} narrows the GP gap most, by {-change[0]:.2f} m ({_interval(change)})"
+            text = f"{name} narrows the GP gap most, by {-change[0]:.2f} m ({interval(change)})"
             if change[2] >= 0:
                 text += ", an interval that holds 0"
         both = [variant(label, regime) for label, r in rows.items() if all(r[s][1] > 0 for s in SPLITS)]

@@ -115,12 +115,19 @@ def _policy(row: Row, out: Path, env):
     from agents import runs
     from agents.nav.agent import agent_for
     from moca_sim.envs.vdn import RandomPolicy, ShortestPathPolicy
+    from moca_sim.errors import InvalidValueError
 
     if row.run is None:
         if row.obstruction:
-            raise ValueError(f"{row.label}: obstruction detection needs a trained policy's logits, not a baseline's")
+            raise InvalidValueError(f"{row.label}: obstruction detection needs a trained policy's logits, not a "
+                                    "baseline's")
         return ShortestPathPolicy(env) if row.train[0] == "shortest_path" else RandomPolicy(env, seed=0)
     return agent_for(out / "runs" / row.run / runs.CHECKPOINT, obstruction=row.obstruction)
+
+
+def interval(values: tuple[float, float, float]) -> str:
+    """A ``(mean, low, high)`` difference as the results pages print it: ``+0.12 [-0.05, +0.29]``."""
+    return "{:+.2f} [{:+.2f}, {:+.2f}]".format(*values)
 
 
 def episode_values(out: Path, key: str, split: str, episodes: int, metric: str = "goal_progress") -> list[float]:

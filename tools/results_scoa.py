@@ -271,9 +271,9 @@ def paired_table(out: Path, episodes: int) -> str:
         for other in others:
             cells = []
             for split in SPLITS:
-                mean, low, high = paired_difference(results_nav.episode_values(out, key, split, episodes),
-                                                    results_nav.episode_values(out, other, split, episodes))
-                cells.append(f"{mean:+.2f} [{low:+.2f}, {high:+.2f}]")
+                cells.append(results_nav.interval(paired_difference(
+                    results_nav.episode_values(out, key, split, episodes),
+                    results_nav.episode_values(out, other, split, episodes))))
             lines.append(f"| {BY_KEY[key].label} − {BY_KEY[other].label} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
@@ -295,11 +295,16 @@ def criterion_text(out: Path, episodes: int) -> str:
                  for k in (key, *others)}
     rows = "; ".join(f"{BY_KEY[k].label} {sum(v) / episodes:.2f} m at {questions[k]:.1f} questions per episode"
                      for k, v in values.items())
-    pairs = "; ".join("{} − {}: {:+.2f} [{:+.2f}, {:+.2f}]".format(BY_KEY[key].label, BY_KEY[k].label,
-                                                                      *paired_difference(values[key], values[k]))
-                      for k in others)
+    pairs = "; ".join(f"{BY_KEY[key].label} − {BY_KEY[k].label}: "
+                      + results_nav.interval(paired_difference(values[key], values[k])) for k in others)
     return (f"The criterion on the first {episodes} {CRITERION_SPLIT} episodes (the random gate at the table's "
             f"rate): goal progress {rows}. Paired (m, mean [95 % interval]): {pairs}.")
+
+
+def random_rate(results: dict, row: Row, split: str) -> float | None:
+    """The asking rate a random-gate row asks at on ``split``: its ``rate_from`` row's measured one in ``results``
+    (None for any other gate)."""
+    return results[BY_KEY[row.rate_from].label][split]["asking_rate"] if row.gate == "random" else None
 
 
 def write_docs(docs: Path, text: str) -> None:
@@ -351,15 +356,13 @@ def main(argv: list[str] | None = None) -> str:
     for row in order:
         results[row.label] = {}
         for split in SPLITS:
-            rate = results[BY_KEY[row.rate_from].label][split]["asking_rate"] if row.gate == "random" else None
-            results[row.label][split] = evaluate_row(row, out, split, args.rooms, args.episodes, args.seed, rate,
-                                                     nav_out, records)
+            results[row.label][split] = evaluate_row(row, out, split, args.rooms, args.episodes, args.seed,
+                                                     random_rate(results, row, split), nav_out, records)
         print(row.label, {s: round(results[row.label][s]["goal_progress"], 3) for s in SPLITS}, flush=True)
     criterion = max(args.criterion_episodes, args.episodes)
     for key in (CRITERION[0], *CRITERION[1]):
-        row = BY_KEY[key]
-        rate = results[BY_KEY[row.rate_from].label][CRITERION_SPLIT]["asking_rate"] if row.gate == "random" else None
-        evaluate_row(row, out, CRITERION_SPLIT, args.rooms, criterion, args.seed, rate, nav_out, records)
+        evaluate_row(BY_KEY[key], out, CRITERION_SPLIT, args.rooms, criterion, args.seed,
+                     random_rate(results, BY_KEY[key], CRITERION_SPLIT), nav_out, records)
     rates = "; ".join(f"{BY_KEY[r.rate_from].label}: " + ", ".join(
         f"{s} {results[BY_KEY[r.rate_from].label][s]['asking_rate']:.2f}" for s in SPLITS) for r in ROWS if r.rate_from)
     legend = (f"{args.episodes} episodes per split (seed {args.seed}) in {args.rooms}-room houses, trainers' --config "

@@ -47,21 +47,22 @@ class GreedyAction:
     :meth:`reset` at an episode's start)."""
 
     def __init__(self, obstruction: bool):
+        from moca_sim.envs.vdn import MOVES
+
         self.detector = ObstructionDetector() if obstruction else None
+        self.names, self.moves = MOVES, {name: k for k, name in enumerate(MOVES)}
 
     def reset(self) -> None:
         if self.detector is not None:
             self.detector.reset()
 
     def __call__(self, logits: torch.Tensor, rgb) -> int:
-        from moca_sim.envs.vdn import MOVES
-
         action = int(logits.argmax(-1))
         if self.detector is not None:
-            if action < len(MOVES):  # a move (an Ask leaves the view as it is, and is kept)
-                moves = {name: k for k, name in enumerate(MOVES)}
-                action = moves[self.detector.restrict(logits[0, :len(MOVES)], moves, rgb)]
-            self.detector.update(rgb, MOVES[action] if action < len(MOVES) else "Ask")
+            n = len(self.names)
+            if action < n:  # a move (an Ask leaves the view as it is, and is kept)
+                action = self.moves[self.detector.restrict(logits[0, :n], self.moves, rgb)]
+            self.detector.update(rgb, self.names[action] if action < n else "Ask")
         return action
 
 
